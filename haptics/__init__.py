@@ -1,0 +1,1 @@
+"""The haptic world: objects, hands, their rules, and the worlds a learner explores."""

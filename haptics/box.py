@@ -1,0 +1,223 @@
+"""Box objects: their unit-square locations, adjacency, geodesic distances and symmetries.
+
+Geometry is kept in *doubled* integer coordinates: the box spans ``[0, 2X] x [0, 2Y] x [0, 2Z]``,
+so every square centre, edge midpoint and half-cell offset is an exact integer. A unit vector
+``d`` is a half-cell step in these coordinates and ``2 * d`` a whole cell.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import re
+from collections.abc import Sequence
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import shortest_path
+
+Vec = tuple[int, int, int]
+
+FACES: tuple[str, ...] = ("+x", "-x", "+y", "-y", "+z", "-z")
+"""Face names, by outward normal, in location-id order."""
+
+NAMED_OBJECTS: dict[str, tuple[int, int, int]] = {"cube": (2, 2, 2), "cuboid": (3, 2, 1)}
+"""The paper's two objects, in unit cells."""
+
+_SIZE_PATTERN = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*[xX]\s*(\d+)\s*$")
+
+
+class BadObject(ValueError):
+    """An object specification that names no usable box (unknown name, zero or negative size)."""
+
+
+def add(a: Vec, b: Vec, scale: int = 1) -> Vec:
+    """``a + scale * b``, componentwise."""
+    return (a[0] + scale * b[0], a[1] + scale * b[1], a[2] + scale * b[2])
+
+
+def neg(a: Vec) -> Vec:
+    return (-a[0], -a[1], -a[2])
+
+
+def cross(a: Vec, b: Vec) -> Vec:
+    return (
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    )
+
+
+def unit(axis: int, sign: int) -> Vec:
+    v = [0, 0, 0]
+    v[axis] = sign
+    return (v[0], v[1], v[2])
+
+
+def axis_of(v: Vec) -> int:
+    """The axis (0, 1, 2) of an axis-aligned vector."""
+    return next(i for i in range(3) if v[i] != 0)
+
+
+def face_normal(face: str) -> Vec:
+    """The outward unit normal of a face name such as ``"+z"``."""
+    if face not in FACES:
+        raise ValueError(f"unknown face {face!r}; faces are {', '.join(FACES)}")
+    return unit("xyz".index(face[1]), 1 if face[0] == "+" else -1)
+
+
+def face_name(normal: Vec) -> str:
+    """The face name of an axis-aligned unit vector, e.g. ``(0, 0, -1) -> "-z"``."""
+    axis = axis_of(normal)
+    return ("+" if normal[axis] > 0 else "-") + "xyz"[axis]
+
+
+@dataclasses.dataclass(frozen=True)
+class Location:
+    """One unit square of the surface: the label the metrics use."""
+
+    id: int
+    """Index in ``Box.locations``: faces in ``FACES`` order, then ``u``, then ``v``."""
+    face: str
+    """Outward normal of the face it lies on, e.g. ``"+z"``."""
+    u: int
+    """Cell index along the face's first tangent axis (x before y before z)."""
+    v: int
+    """Cell index along the face's second tangent axis."""
+    centre: Vec
+    """Centre of the square in doubled coordinates."""
+
+    @property
+    def name(self) -> str:
+        return f"({self.face}, {self.u}, {self.v})"
+
+
+class Box:
+    """An ``X x Y x Z`` box of unit cells, spanning ``[0, X] x [0, Y] x [0, Z]``."""
+
+    def __init__(self, size: Sequence[int]):
+        size = tuple(int(s) for s in size)
+        if len(size) != 3 or any(s < 1 for s in size):
+            raise BadObject(f"box size must be three positive integers, got {size}")
+        self.size: tuple[int, int, int] = (size[0], size[1], size[2])
+        self.doubled: Vec = (2 * size[0], 2 * size[1], 2 * size[2])
+        locations = []
+        for face in FACES:
+            axis = "xyz".index(face[1])
+            plane = self.doubled[axis] if face[0] == "+" else 0
+            a, b = [i for i in range(3) if i != axis]
+            for u in range(self.size[a]):
+                for v in range(self.size[b]):
+                    c = [0, 0, 0]
+                    c[axis], c[a], c[b] = plane, 2 * u + 1, 2 * v + 1
+                    locations.append(Location(len(locations), face, u, v, (c[0], c[1], c[2])))
+        self.locations: tuple[Location, ...] = tuple(locations)
+        self._by_centre = {loc.centre: loc.id for loc in self.locations}
+
+    def __repr__(self) -> str:
+        return f"Box({self.size[0]}x{self.size[1]}x{self.size[2]})"
+
+    @property
+    def name(self) -> str:
+        return "x".join(str(s) for s in self.size)
+
+    @property
+    def n_locations(self) -> int:
+        return len(self.locations)
+
+    def plane(self, normal: Vec) -> int:
+        """Doubled coordinate, along the normal's axis, of the face with that outward normal."""
+        axis = axis_of(normal)
+        return self.doubled[axis] if normal[axis] > 0 else 0
+
+    def on_face(self, normal: Vec, point: Vec) -> bool:
+        """Whether ``point`` (doubled) is a square centre on the face with outward ``normal``."""
+        loc = self._by_centre.get(point)
+        return loc is not None and self.locations[loc].face == face_name(normal)
+
+    def location_at(self, point: Vec) -> int | None:
+        """The id of the square centred at ``point`` (doubled), or None."""
+        return self._by_centre.get(point)
+
+    def neighbours(self, location: int) -> list[int]:
+        """Edge-adjacent squares: on the same face, and across each edge of the face."""
+        loc = self.locations[location]
+        n = face_normal(loc.face)
+        normal_axis = "xyz".index(loc.face[1])
+        out = []
+        for axis, sign in itertools.product(range(3), (1, -1)):
+            if axis == normal_axis:
+                continue  # not tangent to the face
+            d = unit(axis, sign)
+            same = self._by_centre.get(add(loc.centre, d, 2))
+            across = self._by_centre.get(add(add(loc.centre, d), neg(n)))
+            out.append(same if same is not None else across)
+        return sorted(x for x in out if x is not None)
+
+    def geodesic(self) -> np.ndarray:
+        """Shortest hop counts between all pairs of squares (BFS on the adjacency graph)."""
+        p = self.n_locations
+        rows, cols = [], []
+        for i in range(p):
+            for j in self.neighbours(i):
+                rows.append(i)
+                cols.append(j)
+        graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(p, p))
+        return shortest_path(graph, method="D", unweighted=True).astype(np.int64)
+
+    def rotations(self) -> list[np.ndarray]:
+        """The proper rotations (3x3 integer matrices) that map the box onto itself."""
+        out = []
+        for perm in itertools.permutations(range(3)):
+            for signs in itertools.product((1, -1), repeat=3):
+                m = np.zeros((3, 3), dtype=np.int64)
+                for row, (col, s) in enumerate(zip(perm, signs, strict=True)):
+                    m[row, col] = s
+                if round(np.linalg.det(m)) != 1:
+                    continue
+                if all(self.size[row] == self.size[perm[row]] for row in range(3)):
+                    out.append(m)
+        return out
+
+    def location_permutation(self, rotation: np.ndarray) -> np.ndarray:
+        """``perm[i]`` = the square that square ``i`` is carried to by ``rotation``."""
+        centre = np.array(self.size)  # the box centre, doubled
+        perm = np.empty(self.n_locations, dtype=np.int64)
+        for loc in self.locations:
+            image = rotation @ (np.array(loc.centre) - centre) + centre
+            perm[loc.id] = self._by_centre[(int(image[0]), int(image[1]), int(image[2]))]
+        return perm
+
+    def symmetry_orbits(self, landmarks: Sequence[int] = ()) -> np.ndarray:
+        """Orbit label of each square under the rotations that fix every landmark square.
+
+        Each landmark has an input bit of its own, so a symmetry must fix each one, not just
+        the set. Squares of one orbit cannot be told apart from egocentric input alone.
+        """
+        fixed = [int(x) for x in landmarks]
+        perms = [self.location_permutation(r) for r in self.rotations()]
+        perms = [q for q in perms if all(q[x] == x for x in fixed)]
+        labels = np.full(self.n_locations, -1, dtype=np.int64)
+        for i in range(self.n_locations):
+            if labels[i] < 0:
+                labels[[q[i] for q in perms]] = labels.max() + 1
+        return labels
+
+
+def parse_object(spec: str) -> Box:
+    """A box from ``"cube"``, ``"cuboid"`` or ``"XxYxZ"`` (positive integers)."""
+    key = spec.strip().lower()
+    if key in NAMED_OBJECTS:
+        return Box(NAMED_OBJECTS[key])
+    match = _SIZE_PATTERN.match(key)
+    if not match:
+        names = ", ".join(NAMED_OBJECTS)
+        raise BadObject(f"unknown object {spec!r}: give one of {names} or a size like 3x2x1")
+    return Box(tuple(int(g) for g in match.groups()))
+
+
+def draw_landmarks(n_locations: int, k: int, rng: np.random.Generator) -> np.ndarray:
+    """``k`` distinct location ids drawn uniformly without replacement."""
+    if not 0 <= k <= n_locations:
+        raise ValueError(f"landmarks must be between 0 and {n_locations} (locations), got {k}")
+    return np.sort(rng.choice(n_locations, size=k, replace=False)).astype(np.int64)

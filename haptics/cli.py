@@ -1,0 +1,240 @@
+"""The ``haptics`` command: the one place where command lines become configurations."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import sys
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from haptics.box import BadObject, Box, draw_landmarks, parse_object
+from haptics.reference import reference_world
+from haptics.rules import HANDS, rules_for
+from haptics.table import compile_rules
+
+WORLDS = ("reference",)
+"""Worlds ``explore`` can run on."""
+
+EXIT_USAGE = 2
+"""Exit code for bad input (as argparse uses)."""
+
+
+class UsageError(Exception):
+    """Bad command-line input, reported in one line with exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage dump
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _positive(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _non_negative(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {value}")
+    return value
+
+
+def _landmark_count(text: str) -> int | str:
+    return "all" if text.strip().lower() == "all" else _non_negative(text)
+
+
+def _box(spec: str) -> Box:
+    try:
+        return parse_object(spec)
+    except BadObject as e:
+        raise UsageError(str(e)) from e
+
+
+def _resolve_landmarks(box: Box, k: int | str) -> int:
+    if k == "all":
+        return box.n_locations
+    assert isinstance(k, int)
+    if k > box.n_locations:
+        raise UsageError(f"--landmarks {k} is more than the {box.n_locations} locations of the {box.name} box")
+    return k
+
+
+@contextlib.contextmanager
+def _progress(total: int, desc: str, enabled: bool) -> Iterator:
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit="step", disable=not enabled or None, file=sys.stderr, leave=False)
+    try:
+        yield bar.update
+    finally:
+        bar.close()
+
+
+def _write_json(path: Path, data: dict) -> None:
+    """Write atomically: a reader never sees half a file, and an old file survives a failure."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2) + "\n")
+    os.replace(tmp, path)
+
+
+def cmd_explore(args: argparse.Namespace) -> int:
+    from learning.explore import BadConfig, ExploreConfig, explore
+    from learning.msom import MSOMConfig
+    from learning.report import explore_summary, explore_table
+
+    box = _box(args.object)
+    k = _resolve_landmarks(box, args.landmarks)
+    if args.world not in WORLDS:
+        raise UsageError(f"unknown world {args.world!r}; worlds are {', '.join(WORLDS)}")
+    if args.out is not None and args.out.is_dir():
+        raise UsageError(f"--out {args.out} is a directory; give a file name")
+    try:
+        config = ExploreConfig(
+            steps=args.steps,
+            window=args.window,
+            heldout_steps=args.heldout_steps,
+            msom=MSOMConfig(nu=args.nu),
+        )
+    except (BadConfig, ValueError) as e:
+        raise UsageError(str(e)) from e
+    seeds = list(range(args.seed, args.seed + args.seeds))
+
+    def make_world(rngs: list[np.random.Generator]):
+        return reference_world(box, args.hand, [draw_landmarks(box.n_locations, k, r) for r in rngs])
+
+    started = time.perf_counter()
+    total = args.steps + args.heldout_steps
+    with _progress(total, f"explore {box.name} x{len(seeds)} seeds", not args.quiet) as tick:
+        result = explore(make_world, seeds, config, progress=tick)
+    context = {
+        "object": box.name,
+        "locations": box.n_locations,
+        "hand": args.hand,
+        "landmarks": k,
+        "world": args.world,
+    }
+    summary = explore_summary(result, context)
+    summary["wall_s"] = time.perf_counter() - started
+    if args.out is not None:
+        _write_json(args.out, summary)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(explore_table(summary))
+        print(f"wall time {summary['wall_s']:.1f} s" + (f"; result written to {args.out}" if args.out else ""))
+    return 0
+
+
+def graph_summary(box: Box, hand: str) -> dict:
+    """The reference state graph reachable from the RL start, as ``haptics graph --json`` prints it."""
+    table = compile_rules(rules_for(hand, box))
+    names = table.actions.names
+    transitions = [
+        [s, names[a], int(table.next[s, a])]
+        for s in range(table.n_states)
+        for a in range(len(names))
+        if table.next[s, a] >= 0
+    ]
+    return {
+        "object": box.name,
+        "hand": hand,
+        "actions": list(names),
+        "states": [table.describe_state(s) for s in range(table.n_states)],
+        "transitions": transitions,
+        "locations": [{"id": loc.id, "face": loc.face, "u": loc.u, "v": loc.v} for loc in box.locations],
+        "geodesic": box.geodesic().tolist(),
+        "start": table.start,
+        "goal": table.goal,
+        "shortest": [names[a] for a in table.shortest_to_goal()],
+    }
+
+
+def cmd_graph(args: argparse.Namespace) -> int:
+    box = _box(args.object)
+    graph = graph_summary(box, args.hand)
+    if args.json:
+        print(json.dumps(graph))
+        return 0
+    kinds: dict[str, int] = {}
+    for s in graph["states"]:
+        kinds[s["kind"]] = kinds.get(s["kind"], 0) + 1
+    n_pairs = len(graph["states"]) * len(graph["actions"])
+    print(f"{box.name} box, {args.hand} hand: {box.n_locations} locations, {len(graph['states'])} reachable states")
+    print("  states by kind: " + ", ".join(f"{k} {n}" for k, n in kinds.items()))
+    print(f"  allowed state-action pairs: {len(graph['transitions'])} of {n_pairs}")
+    goal = box.locations[graph["goal"]]
+    print(f"  RL start: state {graph['start']} ({box.locations[graph['states'][graph['start']]['location']].name})")
+    print(f"  RL goal: location {goal.id} {goal.name}")
+    print(f"  shortest legal sequence ({len(graph['shortest'])} actions): {' '.join(graph['shortest'])}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="haptics", description="Haptic exploration of objects by a palm/finger hand.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--object", default="cube", help="cube, cuboid or XxYxZ (unit cells); default cube")
+        p.add_argument("--hand", default="articulated", choices=sorted(HANDS), help="default articulated")
+
+    ex = sub.add_parser("explore", help="explore an object and score the MSOM's place code")
+    common(ex)
+    ex.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
+    ex.add_argument("--steps", type=_positive, default=20_000, help="exploration steps (default 20000)")
+    ex.add_argument("--seed", type=_non_negative, default=0, help="first seed (default 0)")
+    ex.add_argument("--seeds", type=_positive, default=1, help="number of seeds from --seed on (default 1)")
+    ex.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
+    ex.add_argument("--window", type=_positive, default=1_000, help="P_max sliding window phi (default 1000)")
+    ex.add_argument("--heldout-steps", type=_non_negative, default=1_000, help="held-out steps (default 1000)")
+    ex.add_argument("--nu", type=float, default=10.0, help="MSOM activity sharpness nu (default 10)")
+    ex.add_argument("--out", type=Path, help="also write the JSON result to this file")
+    ex.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    ex.add_argument("--quiet", action="store_true", help="no progress bar")
+    ex.set_defaults(run=cmd_explore)
+
+    gr = sub.add_parser("graph", help="the reference state graph reachable from the RL start")
+    common(gr)
+    gr.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    gr.set_defaults(run=cmd_graph)
+    return parser
+
+
+THREADS_ENV = "HAPTICS_THREADS"
+"""Environment variable for torch's intra-op threads; default 1: the batched ops are tiny and
+threads cost more than they give (measured: 2000 steps x 3 seeds, 4.2 s on 1 thread, 5.6 s on 2)."""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
+    try:
+        return args.run(args)
+    except UsageError as e:
+        print(f"haptics {args.command}: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"haptics {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,118 @@
+"""Worlds that step on a transition table: the reference rules compiled, or a checked table."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from haptics.box import Box
+from haptics.rules import rules_for
+from haptics.table import REFUSED, TransitionTable, compile_rules
+from haptics.world import Percept, Start, Surface
+
+
+class TableWorld:
+    """A batch of hands stepping on one transition table, each with its own landmarks.
+
+    Implements ``haptics.world.World``.
+    """
+
+    def __init__(self, box: Box, table: TransitionTable, landmarks: Sequence[np.ndarray]):
+        if len(landmarks) < 1:
+            raise ValueError("a world needs at least one hand (one landmark set per hand)")
+        self.box = box
+        self.table = table
+        self._landmarks = [np.asarray(lm, dtype=np.int64) for lm in landmarks]
+        k = {len(lm) for lm in self._landmarks}
+        if len(k) != 1:
+            raise ValueError(f"every hand needs the same number of landmarks, got {sorted(k)}")
+        self.n_landmarks = k.pop()
+        p = box.n_locations
+        # bit[b, location] = index of that location's landmark bit for hand b, or -1.
+        self._bit = np.full((len(landmarks), p + 1), -1, dtype=np.int64)  # column p: "in the air"
+        for b, lm in enumerate(self._landmarks):
+            if lm.size and (lm.min() < 0 or lm.max() >= p or len(set(lm.tolist())) != lm.size):
+                raise ValueError(f"landmarks must be distinct location ids in 0..{p - 1}, got {lm}")
+            self._bit[b, lm] = np.arange(lm.size)
+        self._touched = np.where(table.touched < 0, p, table.touched)
+        has_joint = table.bent is not None
+        self._n_actions = len(table.actions)
+        self._state_bits = np.concatenate(
+            ([table.bent[:, None]] if has_joint else []) + [table.contacts], axis=1
+        ).astype(np.float64)
+        self._input_size = self._n_actions + self._state_bits.shape[1] + self.n_landmarks
+        self.state = np.full(len(landmarks), table.start, dtype=np.int64)
+        self._surface = Surface(
+            names=tuple(loc.name for loc in box.locations),
+            geodesic=box.geodesic(),
+            orbits=[box.symmetry_orbits(lm) for lm in self._landmarks],
+        )
+
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        return self.table.actions.names
+
+    @property
+    def input_size(self) -> int:
+        return self._input_size
+
+    @property
+    def batch_size(self) -> int:
+        return len(self._landmarks)
+
+    @property
+    def surface(self) -> Surface:
+        return self._surface
+
+    @property
+    def landmarks(self) -> list[np.ndarray]:
+        return list(self._landmarks)
+
+    def reset(self, start: Start, rngs: Sequence[np.random.Generator] | None = None) -> None:
+        if start == "rl":
+            self.state[:] = self.table.start
+        elif start == "random":
+            if rngs is None or len(rngs) != self.batch_size:
+                raise ValueError(f"a random start needs one generator per hand ({self.batch_size})")
+            self.state[:] = [rng.integers(self.table.n_states) for rng in rngs]
+        else:
+            raise ValueError(f"unknown start {start!r}; use 'random' or 'rl'")
+
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:
+        actions = np.asarray(actions, dtype=np.int64)
+        if actions.shape != (self.batch_size,):
+            raise ValueError(f"expected {self.batch_size} actions, got shape {actions.shape}")
+        if actions.min() < 0 or actions.max() >= self._n_actions:
+            raise ValueError(f"action indices must lie in 0..{self._n_actions - 1}")
+        active = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
+        nxt = self.table.next[self.state, actions]
+        allowed = active & (nxt != REFUSED)
+        self.state = np.where(allowed, nxt, self.state)
+        return Percept(allowed=allowed, x=self.inputs(actions, allowed))
+
+    def inputs(self, actions: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """x(t) for the current states after ``actions``, zero except in ``rows``."""
+        b = np.arange(self.batch_size)
+        x = np.zeros((self.batch_size, self._input_size))
+        x[b, actions] = 1.0
+        a, s = self._n_actions, self._state_bits.shape[1]
+        x[:, a : a + s] = self._state_bits[self.state]
+        if self.n_landmarks:
+            for segment in range(2):
+                bit = self._bit[b, self._touched[self.state, segment]]
+                hit = bit >= 0
+                x[b[hit], a + s + bit[hit]] = 1.0
+        x[~rows] = 0.0
+        return x
+
+    def locations(self) -> np.ndarray:
+        return self.table.location[self.state].copy()
+
+    def goal(self) -> int:
+        return self.table.goal
+
+
+def reference_world(box: Box, hand: str, landmarks: Sequence[np.ndarray]) -> TableWorld:
+    """The exact rules of MODEL.md, compiled, for a batch of hands."""
+    return TableWorld(box, compile_rules(rules_for(hand, box)), landmarks)

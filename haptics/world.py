@@ -1,0 +1,86 @@
+"""The ``World`` interface: the one door through which a learner reaches any world.
+
+A world holds a batch of independent hands (one per seed), each on its own copy of the object
+with its own landmarks. It turns a batch of actions into percepts: whether each action was
+allowed and, where it was, the input vector x(t) (MODEL.md section 4). The ground-truth
+location is read apart, by observers such as the metrics, never from a percept.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from typing import Literal, Protocol
+
+import numpy as np
+
+Start = Literal["random", "rl"]
+"""Where ``World.reset`` puts a hand: a uniformly drawn reachable state, or the RL start."""
+
+
+class NoActionAllowed(RuntimeError):
+    """A hand reached a state in which no action is allowed (the world is broken)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Percept:
+    """What the hands feel after trying a batch of actions."""
+
+    allowed: np.ndarray
+    """``[B]`` bool: whether each hand's action was possible (refused ones changed nothing)."""
+    x: np.ndarray
+    """``[B, m]`` float 0/1 input vectors; rows of refused or inactive hands are all zero."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Surface:
+    """The object's locations as the metrics see them (never shown to the learner)."""
+
+    names: tuple[str, ...]
+    """Readable name of each location, e.g. ``"(+z, 0, 1)"``."""
+    geodesic: np.ndarray
+    """``[p, p]`` geodesic distances between locations, in squares."""
+    orbits: Sequence[np.ndarray]
+    """Per hand: the symmetry-orbit label of each location given that hand's landmarks."""
+
+    @property
+    def n_locations(self) -> int:
+        return len(self.names)
+
+
+class World(Protocol):
+    """A batch of hands on an object."""
+
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        """The hand's actions, in output-unit order."""
+        ...
+
+    @property
+    def input_size(self) -> int:
+        """Length m of x(t)."""
+        ...
+
+    @property
+    def batch_size(self) -> int:
+        """Number of independent hands B."""
+        ...
+
+    @property
+    def surface(self) -> Surface: ...
+
+    def reset(self, start: Start, rngs: Sequence[np.random.Generator] | None = None) -> None:
+        """Put every hand at its start; ``"random"`` draws one state per hand from its ``rngs``."""
+        ...
+
+    def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:
+        """Try ``actions[b]`` for each active hand ``b`` (all when ``active`` is None)."""
+        ...
+
+    def locations(self) -> np.ndarray:
+        """``[B]`` ground-truth location of each hand: for observers only."""
+        ...
+
+    def goal(self) -> int:
+        """Location id of the RL goal."""
+        ...

@@ -1,0 +1,1 @@
+"""The learner: Merge SOM, next-action generator, exploration loop and metrics."""
