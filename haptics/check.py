@@ -1,0 +1,128 @@
+"""Agreement of the physical world with the reference rules, pair by pair and along walks."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from haptics.box import Box
+from haptics.physics import Outcome, PhysicalHands, PhysicsConfig
+from haptics.rules import ArticulatedRules
+from haptics.table import REFUSED, TransitionTable, compile_rules
+
+
+@dataclasses.dataclass(frozen=True)
+class Disagreement:
+    state: int
+    action: str
+    expected: dict
+    got: dict
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def _expected(table: TransitionTable, s: int, a: int) -> dict:
+    t = int(table.next[s, a])
+    if t == REFUSED:
+        return {"allowed": False, "state": s}
+    return {
+        "allowed": True,
+        "state": t,
+        "contacts": [int(x) for x in table.contacts[t]],
+        "bent": int(table.bent[t]),
+        "slip": table.actions.names[a],
+        "location": int(table.location[t]),
+    }
+
+
+def _got(table: TransitionTable, index: dict, out: Outcome) -> dict:
+    state = index.get(out.measured, -1)
+    if not out.allowed:
+        return {"allowed": False, "state": state, "reason": out.reason}
+    return {
+        "allowed": True,
+        "state": state,
+        "contacts": list(out.contacts),
+        "bent": out.bent,
+        "slip": table.actions.names[out.slip] if out.slip >= 0 else "none",
+        "location": out.location,
+    }
+
+
+@dataclasses.dataclass
+class Agreement:
+    n: int = 0
+    agree: int = 0
+    disagreements: list[Disagreement] = dataclasses.field(default_factory=list)
+
+    def add(self, expected: dict, got: dict, s: int, action: str) -> None:
+        self.n += 1
+        keys = set(expected) - {"reason"}
+        if all(expected[k] == got.get(k) for k in keys):
+            self.agree += 1
+        else:
+            self.disagreements.append(Disagreement(s, action, expected, got))
+
+    def as_dict(self) -> dict:
+        return {
+            "agreement": self.agree / self.n if self.n else None,
+            "n": self.n,
+            "disagreements": [d.as_dict() for d in self.disagreements],
+        }
+
+
+def check_pairs(box: Box, config: PhysicsConfig | None = None, progress=None) -> Agreement:
+    """Every (state, action) pair reachable from the RL start, each from a freshly placed hand."""
+    table = compile_rules(ArticulatedRules(box))
+    index = {st: i for i, st in enumerate(table.states)}
+    hands = PhysicalHands(box, [()] * table.n_states, config)
+    result = Agreement()
+    for a in range(len(table.actions)):
+        hands.place(list(table.states))
+        outs = hands.act(np.full(table.n_states, a))
+        for s, out in enumerate(outs):
+            result.add(_expected(table, s, a), _got(table, index, out), s, table.actions.names[a])
+        if progress:
+            progress(table.n_states)
+    return result
+
+
+def check_walk(
+    box: Box, n: int, rng: np.random.Generator, config: PhysicsConfig | None = None, progress=None
+) -> Agreement:
+    """A walk of ``n`` uniformly random actions from the RL start; the rules follow the physics."""
+    table = compile_rules(ArticulatedRules(box))
+    index = {st: i for i, st in enumerate(table.states)}
+    hands = PhysicalHands(box, [()], config)
+    hands.place([table.states[table.start]])
+    s = table.start
+    result = Agreement()
+    for k in range(n):
+        a = int(rng.integers(len(table.actions)))
+        (out,) = hands.act(np.array([a]))
+        expected, got = _expected(table, s, a), _got(table, index, out)
+        result.add(expected, got, s, table.actions.names[a])
+        if got["state"] >= 0:
+            s = got["state"]  # follow the physics, so one slip does not fail every later step
+        else:
+            hands.place([table.states[s]])
+        if progress and (k + 1) % 100 == 0:
+            progress(100)
+    return result
+
+
+def check_physics(box: Box, walk: int, seed: int, config: PhysicsConfig | None = None, progress=None) -> dict:
+    started = time.perf_counter()
+    pairs = check_pairs(box, config, progress)
+    t_pairs = time.perf_counter() - started
+    walked = check_walk(box, walk, np.random.default_rng(seed), config, progress) if walk else Agreement()
+    return {
+        "object": box.name,
+        "pairs": pairs.as_dict(),
+        "walk": walked.as_dict(),
+        "pairs_wall_s": t_pairs,
+        "wall_s": time.perf_counter() - started,
+    }

@@ -1,0 +1,374 @@
+"""Physical hands: a batch of palm/finger hands in MuJoCo, each on its own copy of the object.
+
+An action is an open-loop servo trajectory (``haptics.motion``) run in C by
+``mujoco.rollout``, all hands of the batch at once. Whether it was possible is read from the
+sensors alone: the pose servos' tracking error (blocked) and the touch sensors after the hold
+(contact lost). A refused action is undone by restoring the physics state saved before it.
+What the hand feels (slip event, bent bit, contacts, landmarks) comes from sensors and
+contacts; the ground-truth square comes from the contact points and goes to observers only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from haptics import actions as act
+from haptics.box import Box
+from haptics.motion import MotionConfig, Pose, compose, measured_state, nominal_pose, trajectories
+from haptics.rules import HandState
+from haptics.scene import HAND_PREFIX, SceneConfig, build_model
+from haptics.slip import NONE, SlipConfig, classify, integrate
+
+STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT
+WATCHED_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_CONTACTFULL,
+    mujoco.mjtWarning.mjWARN_CNSTRFULL,
+)
+"""MuJoCo warnings that mean the physics can no longer be trusted."""
+
+CONTACT_TOLERANCE = 0.003
+"""Distance, in metres, within which a contact point counts as lying on a face."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PhysicsConfig:
+    """The physical world's settings."""
+
+    scene: SceneConfig = dataclasses.field(default_factory=SceneConfig)
+    motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
+    slip: SlipConfig = dataclasses.field(default_factory=SlipConfig)
+    early_check: float = 0.06
+    """Time into a move, in seconds, at which blocked hands stop (the rest run on)."""
+
+
+class HandTooLarge(ValueError):
+    """The object's cells are smaller than the hand's pads: the hand cannot work on it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Outcome:
+    """What one hand's action did, as the sensors report it (plus ground truth, apart)."""
+
+    allowed: bool
+    reason: str
+    """``moved``, ``blocked`` (tracking error), ``lost_contact`` or ``fault`` (physics blow-up)."""
+    slip: int
+    """The slip event: an action index, or ``slip.NONE``."""
+    bent: int
+    """1 when the hinge sensor reads more than 45 degrees."""
+    contacts: tuple[int, int]
+    """Touch bits (palm, finger) after the hold."""
+    landmarks: tuple[int, ...]
+    """Indices of the landmark bits touched by either pad."""
+    location: int | None
+    """Ground truth: the square under the palm's contact, else the finger's (observers only)."""
+    measured: HandState
+    """Ground truth: the discrete state nearest the measured palm pose (for checking only)."""
+
+
+@dataclasses.dataclass
+class PhysicsStats:
+    """Counters of a physical world's run."""
+
+    actions: int = 0
+    allowed: int = 0
+    blocked: int = 0
+    lost_contact: int = 0
+    faults: int = 0
+    physics_steps: int = 0
+
+
+def _slices(model: mujoco.MjModel) -> dict[str, slice]:
+    out = {}
+    for i in range(model.nsensor):
+        name = model.sensor(i).name.removeprefix(HAND_PREFIX)
+        out[name] = slice(model.sensor_adr[i], model.sensor_adr[i] + model.sensor_dim[i])
+    return out
+
+
+class PhysicalHands:
+    """A batch of hands; hand ``b`` explores a copy of ``box`` with landmark squares ``landmarks[b]``."""
+
+    def __init__(self, box: Box, landmarks: Sequence[Sequence[int]], config: PhysicsConfig | None = None):
+        self.box = box
+        self.config = config = config or PhysicsConfig()
+        cache: dict[tuple[int, ...], mujoco.MjModel] = {}
+        self.landmarks = [tuple(int(x) for x in lm) for lm in landmarks]
+        for lm in self.landmarks:
+            if lm not in cache:
+                cache[lm] = build_model(box, lm, config.scene)
+        self.models = [cache[lm] for lm in self.landmarks]
+        m = self.models[0]
+        self._data = {id(mm): mujoco.MjData(mm) for mm in cache.values()}
+        self._rollout_data = mujoco.MjData(m)
+        self._s = _slices(m)
+        self.cell = config.scene.cell
+        self.pad_half = float(m.geom(HAND_PREFIX + "palm").size[2])
+        pad_edge = 2 * float(m.geom(HAND_PREFIX + "palm").size[0])
+        if pad_edge >= self.cell:
+            raise HandTooLarge(
+                f"the hand's pads are {pad_edge * 100:.1f} cm; cells of {self.cell * 100:.1f} cm are too small"
+            )
+        self._root = m.joint(HAND_PREFIX + "root").qposadr[0]
+        self._bend = m.joint(HAND_PREFIX + "bend").qposadr[0]
+        self._palm_geom = m.geom(HAND_PREFIX + "palm").id
+        self._finger_geom = m.geom(HAND_PREFIX + "finger").id
+        self._object_geom = m.geom("object").id
+        self._landmark_geoms = [
+            [mm.geom(f"landmark{j}").id for j in range(len(lm))]
+            for mm, lm in zip(self.models, self.landmarks, strict=True)
+        ]
+        self._palm_site = m.site(HAND_PREFIX + "palm").id
+        kp = m.actuator_gainprm[:, 0].copy()
+        kv = -m.actuator_biasprm[:, 2].copy()
+        self._ff = kv / kp  # feed-forward: a target moving at v is commanded ahead by (kv / kp) v
+        hinge_point = m.body(HAND_PREFIX + "finger").pos.copy()
+        self._traj = trajectories(config.motion, config.scene.timestep, self.cell, hinge_point)
+        self._ctrl = np.stack(
+            [
+                np.concatenate(
+                    [
+                        t.pos + self._ff[0:3] * t.vel,
+                        t.rotvec + self._ff[3:6] * t.angvel,
+                        (t.hinge + self._ff[6] * t.hinge_vel)[:, None],
+                    ],
+                    axis=1,
+                )
+                for t in self._traj
+            ]
+        )  # [A, n, 7], hinge column relative to the commanded hinge
+        self._targets = np.stack([np.concatenate([t.pos, t.rotvec, t.hinge[:, None]], axis=1) for t in self._traj])
+        self.n_steps = self._ctrl.shape[1]
+        self._n_early = min(self.n_steps, max(1, round(config.early_check / config.scene.timestep)))
+        self._n_read = max(1, round(config.motion.read_time / config.scene.timestep))
+        self.nstate = mujoco.mj_stateSize(m, STATE)
+        self.state = np.zeros((len(self.models), self.nstate))
+        self.poses: list[Pose | None] = [None] * len(self.models)
+        self.contacts = np.zeros((len(self.models), 2), dtype=np.int64)
+        self.stats = PhysicsStats()
+
+    @property
+    def batch_size(self) -> int:
+        return len(self.models)
+
+    # -- placing -----------------------------------------------------------------------------
+
+    def place(self, states: Sequence[HandState], rows: Sequence[int] | None = None) -> list[Outcome]:
+        """Put hands at the nominal poses of discrete states, pressed on, and let them settle."""
+        rows = list(range(self.batch_size)) if rows is None else list(rows)
+        if len(rows) != len(states):
+            raise ValueError(f"{len(states)} states for {len(rows)} hands")
+        mc = self.config.motion
+        n_settle = max(1, round(mc.settle_time / self.config.scene.timestep))
+        out = []
+        for b, s in zip(rows, states, strict=True):
+            m = self.models[b]
+            d = self._data[id(m)]
+            pose = nominal_pose(s, self.cell, self.pad_half)
+            mujoco.mj_resetData(m, d)
+            d.qpos[self._root : self._root + 3] = pose.pos - mc.press * pose.rot[:, 2]
+            d.qpos[self._root + 3 : self._root + 7] = pose.quat()
+            d.qpos[self._bend] = pose.hinge
+            self._hold(d, pose)
+            mujoco.mj_step(m, d, nstep=n_settle)
+            self.stats.physics_steps += n_settle
+            mujoco.mj_getState(m, d, self.state[b], STATE)
+            self.poses[b] = pose
+            obs = self._observe(b)
+            self.contacts[b] = obs.contacts
+            out.append(obs)
+        return out
+
+    def _hold(self, d: mujoco.MjData, pose: Pose) -> None:
+        """Servo targets that hold ``pose``: the anchor on it, the palm pressed on, the finger resting."""
+        mc = self.config.motion
+        d.mocap_pos[0], d.mocap_quat[0] = pose.pos, pose.quat()
+        d.ctrl[:] = 0.0
+        d.ctrl[2] = -mc.press
+        d.ctrl[6] = pose.hinge + mc.finger_bias
+
+    # -- acting ------------------------------------------------------------------------------
+
+    def _controls(self, rows: np.ndarray, actions: np.ndarray) -> np.ndarray:
+        mc = self.config.motion
+        ctrl = np.zeros((len(rows), self.n_steps, 14))
+        for i, (b, a) in enumerate(zip(rows, actions, strict=True)):
+            pose = self.poses[b]
+            assert pose is not None, "place the hand before acting"
+            ctrl[i, :, :7] = self._ctrl[a]
+            ctrl[i, :, 6] += pose.hinge + mc.finger_bias
+            ctrl[i, :, 7:10] = pose.pos
+            ctrl[i, :, 10:14] = pose.quat()
+        return ctrl
+
+    def _rollout(self, rows: np.ndarray, start: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        d = self._rollout_data
+        before = [d.warning[w].number for w in WATCHED_WARNINGS]
+        states, sensors = mujoco.rollout.rollout([self.models[b] for b in rows], d, start, ctrl, control_spec=CONTROL)
+        warned = [d.warning[w].number for w in WATCHED_WARNINGS] != before
+        self.stats.physics_steps += len(rows) * ctrl.shape[1]
+        return states, sensors, warned
+
+    def _tracking_error(self, sensors: np.ndarray, targets: np.ndarray, hinge0: np.ndarray) -> np.ndarray:
+        """Per hand, whether the servos lost track (blocked) at any step of ``sensors``."""
+        s, mc = self._s, self.config.motion
+        pos = np.concatenate([sensors[..., s[f"pose_{k}"]] for k in ("x", "y", "z")], axis=-1)
+        rot = np.concatenate([sensors[..., s[f"pose_r{k}"]] for k in ("x", "y", "z")], axis=-1)
+        hinge = sensors[..., s["bend"]][..., 0]
+        e_pos = np.linalg.norm(pos - targets[..., 0:3], axis=-1).max(axis=-1) / self.cell
+        e_rot = np.linalg.norm(rot - targets[..., 3:6], axis=-1).max(axis=-1)
+        e_hinge = np.abs(hinge - (hinge0[:, None] + targets[..., 6])).max(axis=-1)
+        return (e_pos > mc.blocked_position) | (e_rot > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
+
+    def act(self, actions: np.ndarray, active: np.ndarray | None = None) -> list[Outcome | None]:
+        """Try ``actions[b]`` on each active hand; inactive hands get None and do not move."""
+        actions = np.asarray(actions, dtype=np.int64)
+        active = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
+        rows = np.flatnonzero(active)
+        out: list[Outcome | None] = [None] * self.batch_size
+        if rows.size == 0:
+            return out
+        acts = actions[rows]
+        ctrl = self._controls(rows, acts)
+        targets = self._targets[acts]
+        hinge0 = np.array([self.poses[b].hinge for b in rows])
+        start = self.state[rows]
+        n1 = self._n_early
+        states1, sensors1, warned1 = self._rollout(rows, start, ctrl[:, :n1])
+        blocked = self._tracking_error(sensors1, targets[:, :n1], hinge0)
+        go = np.flatnonzero(~blocked & np.isfinite(states1[:, -1]).all(axis=1))
+        sensors = np.full((len(rows), self.n_steps, sensors1.shape[2]), np.nan)
+        sensors[:, :n1] = sensors1
+        final = states1[:, -1].copy()
+        warned2 = False
+        if go.size and n1 < self.n_steps:
+            states2, sensors2, warned2 = self._rollout(rows[go], states1[go, -1], ctrl[go, n1:])
+            sensors[go, n1:] = sensors2
+            final[go] = states2[:, -1]
+            blocked[go] = self._tracking_error(sensors2, targets[go, n1:], hinge0[go])
+        warned = warned1 or warned2
+        mc, s = self.config.motion, self._s
+        for i, b in enumerate(rows):
+            self.stats.actions += 1
+            fault = not (np.isfinite(final[i]).all() and np.isfinite(sensors[i, :n1]).all())
+            if warned and not fault:
+                # A warning names no trajectory: re-check this one's state for a reset or a jump.
+                fault = bool(np.abs(final[i] - start[i]).max() > 10 * self.cell)
+            if fault:
+                self.stats.faults += 1
+                out[b] = self._refused(b, "fault")
+                continue
+            if blocked[i]:
+                self.stats.blocked += 1
+                out[b] = self._refused(b, "blocked")
+                continue
+            tail = sensors[i, -self._n_read :]
+            contacts = (
+                int(tail[:, s["palm_touch"]].mean() > mc.touch_threshold),
+                int(tail[:, s["finger_touch"]].mean() > mc.touch_threshold),
+            )
+            if contacts == (0, 0):
+                self.stats.lost_contact += 1
+                out[b] = self._refused(b, "lost_contact")
+                continue
+            self.state[b] = final[i]
+            self.poses[b] = compose(self.poses[b], self._traj[acts[i]])
+            # The measured angle before the move (the state vector is time, then qpos), then per step.
+            hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :, s["bend"]][:, 0]])
+            features = integrate(
+                sensors[i, :, s["palm_vel"]],
+                sensors[i, :, s["palm_gyro"]],
+                sensors[i, :, s["finger_vel"]],
+                hinge,
+                self.config.scene.timestep,
+                self.cell,
+                palm_counted=bool(self.contacts[b, 0] or contacts[0]),
+                finger_counted=bool(self.contacts[b, 1] or contacts[1]),
+            )
+            obs = self._observe(b, contacts=contacts)
+            self.contacts[b] = contacts
+            self.stats.allowed += 1
+            out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=classify(features, self.config.slip))
+        return out
+
+    def _refused(self, b: int, reason: str) -> Outcome:
+        obs = self._observe(b)
+        return dataclasses.replace(obs, allowed=False, reason=reason)
+
+    # -- sensing -----------------------------------------------------------------------------
+
+    def _square_at(self, point: np.ndarray) -> int | None:
+        """The square whose face holds ``point`` (object frame), or None."""
+        size = np.array(self.box.size, dtype=np.float64) * self.cell
+        best = None
+        for axis in range(3):
+            for plane, sign in ((0.0, -1), (size[axis], 1)):
+                dist = abs(point[axis] - plane)
+                if dist < CONTACT_TOLERANCE and (best is None or dist < best[0]):
+                    best = (dist, axis, sign)
+        if best is None:
+            return None
+        _, axis, sign = best
+        centre = np.floor(point / self.cell).astype(int) * 2 + 1
+        centre = np.clip(centre, 1, np.array(self.box.doubled) - 1)
+        centre[axis] = self.box.doubled[axis] if sign > 0 else 0
+        return self.box.location_at((int(centre[0]), int(centre[1]), int(centre[2])))
+
+    def _observe(self, b: int, contacts: tuple[int, int] | None = None) -> Outcome:
+        """Contacts, landmarks and ground truth of hand ``b`` in its current state."""
+        m = self.models[b]
+        d = self._data[id(m)]
+        mujoco.mj_setState(m, d, self.state[b], STATE)
+        self._hold(d, self.poses[b])
+        mujoco.mj_forward(m, d)
+        s, mc = self._s, self.config.motion
+        if contacts is None:
+            contacts = (
+                int(d.sensordata[s["palm_touch"]][0] > mc.touch_threshold),
+                int(d.sensordata[s["finger_touch"]][0] > mc.touch_threshold),
+            )
+        landmark_ids = self._landmark_geoms[b]
+        touched: set[int] = set()
+        points: dict[int, list[np.ndarray]] = {self._palm_geom: [], self._finger_geom: []}
+        for c in d.contact[: d.ncon]:
+            pair = (int(c.geom1), int(c.geom2))
+            pad = next((g for g in pair if g in points), None)
+            if pad is None:
+                continue
+            other = pair[1] if pair[0] == pad else pair[0]
+            if other in landmark_ids:
+                touched.add(landmark_ids.index(other))
+            if other == self._object_geom or other in landmark_ids:
+                points[pad].append(np.array(c.pos))
+        location = None
+        for pad, touching in ((self._palm_geom, contacts[0]), (self._finger_geom, contacts[1])):
+            if touching and points[pad]:
+                location = self._square_at(np.mean(points[pad], axis=0))
+                if location is not None:
+                    break
+        measured = measured_state(
+            d.site_xpos[self._palm_site],
+            d.site_xmat[self._palm_site].reshape(3, 3),
+            float(d.qpos[self._bend]),
+            self.cell,
+            self.pad_half,
+        )
+        return Outcome(
+            allowed=True,
+            reason="placed",
+            slip=NONE,
+            bent=int(d.qpos[self._bend] > np.pi / 4),
+            contacts=contacts,
+            landmarks=tuple(sorted(touched)),
+            location=location,
+            measured=measured,
+        )

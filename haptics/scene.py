@@ -1,0 +1,104 @@
+"""The MuJoCo scene: the hand of ``assets/mjcf/hand.xml`` attached beside an object mesh.
+
+Built with ``mujoco.MjSpec``: the object is a mesh geom made by trimesh, each tactile landmark
+a thin patch geom of its own, flush with its square. The object's frame is the world frame.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import trimesh
+
+from haptics.box import Box, face_normal
+
+ASSETS = Path(__file__).resolve().parents[1] / "assets" / "mjcf"
+HAND_XML = ASSETS / "hand.xml"
+"""The hand model (palm, finger, hinge, touch sites, servos, sensors)."""
+
+HAND_PREFIX = "hand/"
+"""Prefix of every name the hand brings into a scene."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneConfig:
+    """Simulation settings and the object's size; see assets/mjcf/README.md for each number."""
+
+    cell: float = 0.05
+    """Edge of one unit cell, in metres (the hand's pads are 4.5 cm, one cell 5 cm)."""
+    timestep: float = 0.002
+    """Physics step, in seconds (0.004 and larger broke agreement in the feasibility study)."""
+    iterations: int = 30
+    """Newton solver iterations per step."""
+    landmark_size: float = 0.047
+    """Edge of a landmark patch, in metres (a square is one cell; a small rim stays bare)."""
+    landmark_thickness: float = 0.001
+    """Thickness of a landmark patch, in metres; its top face is flush with the surface."""
+
+
+class BadScene(ValueError):
+    """A scene that cannot be built (bad landmark ids, a degenerate mesh...)."""
+
+
+def box_mesh(box: Box, cell: float) -> trimesh.Trimesh:
+    """A watertight box mesh spanning ``[0, X] x [0, Y] x [0, Z]`` cells."""
+    extents = np.array(box.size, dtype=np.float64) * cell
+    mesh = trimesh.creation.box(extents=extents)
+    mesh.apply_translation(extents / 2)
+    return mesh
+
+
+def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoco.MjSpec:
+    """The scene as an ``MjSpec``: hand, object mesh, landmark patches."""
+    landmarks = [int(x) for x in landmarks]
+    if len(set(landmarks)) != len(landmarks) or any(not 0 <= x < box.n_locations for x in landmarks):
+        raise BadScene(f"landmarks must be distinct location ids in 0..{box.n_locations - 1}, got {landmarks}")
+    spec = mujoco.MjSpec()
+    spec.modelname = f"hand_on_{box.name}"
+    spec.option.timestep = config.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    spec.option.iterations = config.iterations
+    spec.option.gravity = [0.0, 0.0, 0.0]  # the object is held; the hand presses itself onto it
+    spec.attach(mujoco.MjSpec.from_file(str(HAND_XML)), prefix=HAND_PREFIX, frame=spec.worldbody.add_frame())
+
+    mesh = box_mesh(box, config.cell)
+    spec.add_mesh(name="object", uservert=mesh.vertices.ravel().tolist(), userface=mesh.faces.ravel().tolist())
+    body = spec.worldbody.add_body(name="object")
+    body.add_geom(
+        name="object",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname="object",
+        rgba=[0.55, 0.6, 0.7, 1.0],
+        friction=[0.5, 0.005, 0.0001],
+        group=0,
+    )
+    half = config.landmark_size / 2
+    for j, loc_id in enumerate(landmarks):
+        loc = box.locations[loc_id]
+        n = np.array(face_normal(loc.face), dtype=np.float64)
+        centre = np.array(loc.centre, dtype=np.float64) * config.cell / 2 - n * config.landmark_thickness / 2
+        size = np.where(n != 0, config.landmark_thickness / 2, half)
+        body.add_geom(
+            name=f"landmark{j}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=centre.tolist(),
+            size=size.tolist(),
+            rgba=[0.9, 0.3, 0.2, 1.0],
+            friction=[0.5, 0.005, 0.0001],
+            group=0,
+        )
+    return spec
+
+
+def build_model(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoco.MjModel:
+    try:
+        return build_spec(box, landmarks, config).compile()
+    except ValueError as e:
+        if isinstance(e, BadScene):
+            raise
+        raise BadScene(f"MuJoCo could not compile the scene for the {box.name} box: {e}") from e
