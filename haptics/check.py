@@ -25,6 +25,7 @@ class Disagreement:
 
 
 def _expected(table: TransitionTable, s: int, a: int) -> dict:
+    """What the rules say; with every square a landmark, the landmark bits name the squares touched."""
     t = int(table.next[s, a])
     if t == REFUSED:
         return {"allowed": False, "state": s}
@@ -34,6 +35,7 @@ def _expected(table: TransitionTable, s: int, a: int) -> dict:
         "contacts": [int(x) for x in table.contacts[t]],
         "bent": int(table.bent[t]),
         "slip": table.actions.names[a],
+        "landmarks": sorted(int(x) for x in table.touched[t] if x >= 0),
         "location": int(table.location[t]),
     }
 
@@ -48,6 +50,7 @@ def _got(table: TransitionTable, index: dict, out: Outcome) -> dict:
         "contacts": list(out.contacts),
         "bent": out.bent,
         "slip": table.actions.names[out.slip] if out.slip >= 0 else "none",
+        "landmarks": list(out.landmarks),
         "location": out.location,
     }
 
@@ -78,7 +81,8 @@ def check_pairs(box: Box, config: PhysicsConfig | None = None, progress=None) ->
     """Every (state, action) pair reachable from the RL start, each from a freshly placed hand."""
     table = compile_rules(ArticulatedRules(box))
     index = {st: i for i, st in enumerate(table.states)}
-    hands = PhysicalHands(box, [()] * table.n_states, config)
+    every = tuple(range(box.n_locations))  # landmark bit j is square j: the bits name the squares
+    hands = PhysicalHands(box, [every] * table.n_states, config)
     result = Agreement()
     for a in range(len(table.actions)):
         hands.place(list(table.states))
@@ -96,7 +100,7 @@ def check_walk(
     """A walk of ``n`` uniformly random actions from the RL start; the rules follow the physics."""
     table = compile_rules(ArticulatedRules(box))
     index = {st: i for i, st in enumerate(table.states)}
-    hands = PhysicalHands(box, [()], config)
+    hands = PhysicalHands(box, [tuple(range(box.n_locations))], config)
     hands.place([table.states[table.start]])
     s = table.start
     result = Agreement()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import sys
@@ -14,12 +15,18 @@ from pathlib import Path
 import numpy as np
 
 from haptics.box import BadObject, Box, draw_landmarks, parse_object
+from haptics.compile import BadTable
+from haptics.physics import HandTooLarge
 from haptics.reference import reference_world
 from haptics.rules import HANDS, rules_for
+from haptics.scene import BadScene
 from haptics.table import compile_rules
 
-WORLDS = ("reference",)
-"""Worlds ``explore`` can run on."""
+WORLDS = ("reference", "table", "mujoco")
+"""Worlds ``explore`` can run on: the exact rules, the physics-checked table, live MuJoCo."""
+
+PHYSICAL_HANDS = ("articulated",)
+"""Hands that exist in the physical worlds (``table`` and ``mujoco``)."""
 
 EXIT_USAGE = 2
 """Exit code for bad input (as argparse uses)."""
@@ -114,9 +121,26 @@ def cmd_explore(args: argparse.Namespace) -> int:
     except (BadConfig, ValueError) as e:
         raise UsageError(str(e)) from e
     seeds = list(range(args.seed, args.seed + args.seeds))
+    if args.world != "reference" and args.hand not in PHYSICAL_HANDS:
+        raise UsageError(f"the {args.world} world has the {' and '.join(PHYSICAL_HANDS)} hand only, not {args.hand!r}")
+    made = []
 
     def make_world(rngs: list[np.random.Generator]):
-        return reference_world(box, args.hand, [draw_landmarks(box.n_locations, k, r) for r in rngs])
+        landmarks = [draw_landmarks(box.n_locations, k, r) for r in rngs]
+        if args.world == "mujoco":
+            from haptics.mujoco_world import MuJoCoWorld
+
+            world = MuJoCoWorld(box, landmarks)
+        elif args.world == "table":
+            from haptics.compile import physics_table
+            from haptics.reference import TableWorld
+
+            table, _ = physics_table(box, log=lambda msg: print(f"haptics explore: {msg}", file=sys.stderr))
+            world = TableWorld(box, table, landmarks)
+        else:
+            world = reference_world(box, args.hand, landmarks)
+        made.append(world)
+        return world
 
     started = time.perf_counter()
     total = args.steps + args.heldout_steps
@@ -131,6 +155,9 @@ def cmd_explore(args: argparse.Namespace) -> int:
     }
     summary = explore_summary(result, context)
     summary["wall_s"] = time.perf_counter() - started
+    stats = getattr(made[0], "stats", None)
+    if stats is not None:
+        summary["physics"] = dataclasses.asdict(stats)
     if args.out is not None:
         _write_json(args.out, summary)
     if args.json:
@@ -185,6 +212,62 @@ def cmd_graph(args: argparse.Namespace) -> int:
     return 0
 
 
+def _physical_box(args: argparse.Namespace) -> Box:
+    box = _box(args.object)
+    if args.hand not in PHYSICAL_HANDS:
+        raise UsageError(f"the physical hand is the {' or '.join(PHYSICAL_HANDS)} one, not {args.hand!r}")
+    return box
+
+
+def cmd_check_physics(args: argparse.Namespace) -> int:
+    from haptics.check import check_physics
+
+    box = _physical_box(args)
+    pairs = len(compile_rules(rules_for("articulated", box)).states) * 10
+    with _progress(pairs + args.walk, f"check-physics {box.name}", not args.quiet) as tick:
+        report = check_physics(box, args.walk, args.seed, progress=tick)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    for name in ("pairs", "walk"):
+        part = report[name]
+        if not part["n"]:
+            continue
+        print(
+            f"{name}: agreement {part['agreement']:.4f} over {part['n']} actions, {len(part['disagreements'])} disagreements"
+        )
+        for d in part["disagreements"][:20]:
+            print(f"  state {d['state']} {d['action']}: expected {d['expected']}, got {d['got']}")
+    print(f"wall time {report['wall_s']:.1f} s")
+    return 0
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    from haptics.compile import cache_path, compile_physics, provenance, save_table
+    from haptics.physics import PhysicsConfig
+
+    box = _physical_box(args)
+    config = PhysicsConfig()
+    out = args.out or cache_path(provenance(box, config, args.runs, args.seed))
+    if out.exists() and out.is_dir():
+        raise UsageError(f"--out {out} is a directory; give a file name")
+    pairs = len(compile_rules(rules_for("articulated", box)).states) * 10 * args.runs
+    with _progress(pairs, f"compile {box.name}", not args.quiet) as tick:
+        table, report = compile_physics(box, args.runs, args.seed, config, progress=tick)
+    save_table(table, report, out)
+    report["path"] = str(out)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(
+        f"{box.name}: {report['pairs']} state-action pairs x {args.runs} runs, {report['flagged']} flagged, {report['wall_s']:.1f} s"
+    )
+    for f in report["flags"][:20]:
+        print(f"  state {f['state']} {f['action']}: {', '.join(f['why'])}")
+    print(f"table written to {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="haptics", description="Haptic exploration of objects by a palm/finger hand.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -212,6 +295,23 @@ def build_parser() -> argparse.ArgumentParser:
     common(gr)
     gr.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     gr.set_defaults(run=cmd_graph)
+
+    ck = sub.add_parser("check-physics", help="agreement of the MuJoCo hand with the reference rules")
+    common(ck)
+    ck.add_argument("--walk", type=_non_negative, default=2_000, help="random-walk actions (default 2000)")
+    ck.add_argument("--seed", type=_non_negative, default=0, help="seed of the walk (default 0)")
+    ck.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    ck.add_argument("--quiet", action="store_true", help="no progress bar")
+    ck.set_defaults(run=cmd_check_physics)
+
+    co = sub.add_parser("compile", help="run every state-action pair through MuJoCo into a cached table")
+    common(co)
+    co.add_argument("--runs", type=_positive, default=3, help="runs per pair: the nominal start, then perturbed")
+    co.add_argument("--seed", type=_non_negative, default=0, help="seed of the perturbations (default 0)")
+    co.add_argument("--out", type=Path, help="table file (default: the cache that --world table reads)")
+    co.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    co.add_argument("--quiet", action="store_true", help="no progress bar")
+    co.set_defaults(run=cmd_compile)
     return parser
 
 
@@ -228,7 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
     try:
         return args.run(args)
-    except UsageError as e:
+    except (UsageError, BadTable, BadScene, HandTooLarge) as e:
         print(f"haptics {args.command}: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

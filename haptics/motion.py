@@ -46,6 +46,10 @@ class MotionConfig:
     """Time a freshly placed hand is held before its first action, in seconds."""
     read_time: float = 0.02
     """The final stretch of the hold over which touch readings are averaged, in seconds."""
+    jitter_position: float = 0.001
+    """Largest in-plane offset of a perturbed start, in metres (a physics-checked table)."""
+    jitter_rotation: float = 0.02
+    """Largest palm turn and hinge offset of a perturbed start, in radians."""
 
 
 @dataclasses.dataclass(frozen=True)

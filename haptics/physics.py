@@ -17,7 +17,6 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from haptics import actions as act
 from haptics.box import Box
 from haptics.motion import MotionConfig, Pose, compose, measured_state, nominal_pose, trajectories
 from haptics.rules import HandState
@@ -123,6 +122,7 @@ class PhysicalHands:
         self._palm_geom = m.geom(HAND_PREFIX + "palm").id
         self._finger_geom = m.geom(HAND_PREFIX + "finger").id
         self._object_geom = m.geom("object").id
+        self._pads = np.array([self._palm_geom, self._finger_geom])
         self._landmark_geoms = [
             [mm.geom(f"landmark{j}").id for j in range(len(lm))]
             for mm, lm in zip(self.models, self.landmarks, strict=True)
@@ -152,8 +152,10 @@ class PhysicalHands:
         self._n_read = max(1, round(config.motion.read_time / config.scene.timestep))
         self.nstate = mujoco.mj_stateSize(m, STATE)
         self.state = np.zeros((len(self.models), self.nstate))
+        self._good = np.zeros_like(self.state)
         self.poses: list[Pose | None] = [None] * len(self.models)
         self.contacts = np.zeros((len(self.models), 2), dtype=np.int64)
+        self._last: list[Outcome | None] = [None] * len(self.models)
         self.stats = PhysicsStats()
 
     @property
@@ -162,8 +164,17 @@ class PhysicalHands:
 
     # -- placing -----------------------------------------------------------------------------
 
-    def place(self, states: Sequence[HandState], rows: Sequence[int] | None = None) -> list[Outcome]:
-        """Put hands at the nominal poses of discrete states, pressed on, and let them settle."""
+    def place(
+        self,
+        states: Sequence[HandState],
+        rows: Sequence[int] | None = None,
+        jitter: np.random.Generator | None = None,
+    ) -> list[Outcome]:
+        """Put hands at the nominal poses of discrete states, pressed on, and let them settle.
+
+        With ``jitter``, each hand starts slightly off its pose (``MotionConfig.jitter_*``) and
+        settles from there: the perturbed starts of a physics-checked table.
+        """
         rows = list(range(self.batch_size)) if rows is None else list(rows)
         if len(rows) != len(states):
             raise ValueError(f"{len(states)} states for {len(rows)} hands")
@@ -175,15 +186,25 @@ class PhysicalHands:
             d = self._data[id(m)]
             pose = nominal_pose(s, self.cell, self.pad_half)
             mujoco.mj_resetData(m, d)
-            d.qpos[self._root : self._root + 3] = pose.pos - mc.press * pose.rot[:, 2]
-            d.qpos[self._root + 3 : self._root + 7] = pose.quat()
-            d.qpos[self._bend] = pose.hinge
+            pos, quat, hinge = pose.pos - mc.press * pose.rot[:, 2], pose.quat(), pose.hinge
+            if jitter is not None:
+                shift = jitter.uniform(-1, 1, size=2) * mc.jitter_position
+                pos = pos + pose.rot[:, 0] * shift[0] + pose.rot[:, 1] * shift[1]
+                turn = np.zeros(4)
+                mujoco.mju_axisAngle2Quat(turn, pose.rot[:, 2].copy(), jitter.uniform(-1, 1) * mc.jitter_rotation)
+                mujoco.mju_mulQuat(quat, turn, quat.copy())
+                hinge = hinge + jitter.uniform(-1, 1) * mc.jitter_rotation
+            d.qpos[self._root : self._root + 3] = pos
+            d.qpos[self._root + 3 : self._root + 7] = quat
+            d.qpos[self._bend] = hinge
             self._hold(d, pose)
             mujoco.mj_step(m, d, nstep=n_settle)
             self.stats.physics_steps += n_settle
             mujoco.mj_getState(m, d, self.state[b], STATE)
+            self._good[b] = self.state[b]
             self.poses[b] = pose
             obs = self._observe(b)
+            self._last[b] = obs
             self.contacts[b] = obs.contacts
             out.append(obs)
         return out
@@ -265,6 +286,7 @@ class PhysicalHands:
                 fault = bool(np.abs(final[i] - start[i]).max() > 10 * self.cell)
             if fault:
                 self.stats.faults += 1
+                self.state[b] = self._good[b]  # the last state the sensors vouched for
                 out[b] = self._refused(b, "fault")
                 continue
             if blocked[i]:
@@ -280,7 +302,7 @@ class PhysicalHands:
                 self.stats.lost_contact += 1
                 out[b] = self._refused(b, "lost_contact")
                 continue
-            self.state[b] = final[i]
+            self.state[b] = self._good[b] = final[i]
             self.poses[b] = compose(self.poses[b], self._traj[acts[i]])
             # The measured angle before the move (the state vector is time, then qpos), then per step.
             hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :, s["bend"]][:, 0]])
@@ -295,14 +317,15 @@ class PhysicalHands:
                 finger_counted=bool(self.contacts[b, 1] or contacts[1]),
             )
             obs = self._observe(b, contacts=contacts)
+            self._last[b] = obs
             self.contacts[b] = contacts
             self.stats.allowed += 1
             out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=classify(features, self.config.slip))
         return out
 
     def _refused(self, b: int, reason: str) -> Outcome:
-        obs = self._observe(b)
-        return dataclasses.replace(obs, allowed=False, reason=reason)
+        """The hand stays where it was (its state is restored), and so does what it feels."""
+        return dataclasses.replace(self._last[b], allowed=False, reason=reason, slip=NONE)
 
     # -- sensing -----------------------------------------------------------------------------
 
@@ -336,23 +359,18 @@ class PhysicalHands:
                 int(d.sensordata[s["palm_touch"]][0] > mc.touch_threshold),
                 int(d.sensordata[s["finger_touch"]][0] > mc.touch_threshold),
             )
+        con = d.contact
+        g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
+        pad = np.where(np.isin(g1, self._pads), g1, g2)
+        other = np.where(pad == g1, g2, g1)
         landmark_ids = self._landmark_geoms[b]
-        touched: set[int] = set()
-        points: dict[int, list[np.ndarray]] = {self._palm_geom: [], self._finger_geom: []}
-        for c in d.contact[: d.ncon]:
-            pair = (int(c.geom1), int(c.geom2))
-            pad = next((g for g in pair if g in points), None)
-            if pad is None:
-                continue
-            other = pair[1] if pair[0] == pad else pair[0]
-            if other in landmark_ids:
-                touched.add(landmark_ids.index(other))
-            if other == self._object_geom or other in landmark_ids:
-                points[pad].append(np.array(c.pos))
+        on_object = np.isin(pad, self._pads) & ((other == self._object_geom) | np.isin(other, landmark_ids))
+        touched = sorted({landmark_ids.index(int(g)) for g in other[on_object] if g in landmark_ids})
         location = None
-        for pad, touching in ((self._palm_geom, contacts[0]), (self._finger_geom, contacts[1])):
-            if touching and points[pad]:
-                location = self._square_at(np.mean(points[pad], axis=0))
+        for geom, touching in ((self._palm_geom, contacts[0]), (self._finger_geom, contacts[1])):
+            mine = on_object & (pad == geom)
+            if touching and mine.any():
+                location = self._square_at(np.asarray(con.pos)[mine].mean(axis=0))
                 if location is not None:
                     break
         measured = measured_state(
@@ -368,7 +386,7 @@ class PhysicalHands:
             slip=NONE,
             bent=int(d.qpos[self._bend] > np.pi / 4),
             contacts=contacts,
-            landmarks=tuple(sorted(touched)),
+            landmarks=tuple(touched),
             location=location,
             measured=measured,
         )

@@ -12,6 +12,30 @@ from haptics.table import REFUSED, TransitionTable, compile_rules
 from haptics.world import Percept, Start, Surface
 
 
+def box_surface(box: Box, landmarks: Sequence[np.ndarray]) -> Surface:
+    """The metrics' view of a box: location names, geodesic distances, each hand's orbits."""
+    return Surface(
+        names=tuple(loc.name for loc in box.locations),
+        geodesic=box.geodesic(),
+        orbits=[box.symmetry_orbits(lm) for lm in landmarks],
+    )
+
+
+def check_landmarks(box: Box, landmarks: Sequence[np.ndarray]) -> list[np.ndarray]:
+    """Validated landmark sets: one per hand, each of distinct ids, all of one size."""
+    if len(landmarks) < 1:
+        raise ValueError("a world needs at least one hand (one landmark set per hand)")
+    out = [np.asarray(lm, dtype=np.int64) for lm in landmarks]
+    sizes = {len(lm) for lm in out}
+    if len(sizes) != 1:
+        raise ValueError(f"every hand needs the same number of landmarks, got {sorted(sizes)}")
+    p = box.n_locations
+    for lm in out:
+        if lm.size and (lm.min() < 0 or lm.max() >= p or len(set(lm.tolist())) != lm.size):
+            raise ValueError(f"landmarks must be distinct location ids in 0..{p - 1}, got {lm}")
+    return out
+
+
 class TableWorld:
     """A batch of hands stepping on one transition table, each with its own landmarks.
 
@@ -19,21 +43,14 @@ class TableWorld:
     """
 
     def __init__(self, box: Box, table: TransitionTable, landmarks: Sequence[np.ndarray]):
-        if len(landmarks) < 1:
-            raise ValueError("a world needs at least one hand (one landmark set per hand)")
         self.box = box
         self.table = table
-        self._landmarks = [np.asarray(lm, dtype=np.int64) for lm in landmarks]
-        k = {len(lm) for lm in self._landmarks}
-        if len(k) != 1:
-            raise ValueError(f"every hand needs the same number of landmarks, got {sorted(k)}")
-        self.n_landmarks = k.pop()
+        self._landmarks = check_landmarks(box, landmarks)
+        self.n_landmarks = len(self._landmarks[0])
         p = box.n_locations
         # bit[b, location] = index of that location's landmark bit for hand b, or -1.
         self._bit = np.full((len(landmarks), p + 1), -1, dtype=np.int64)  # column p: "in the air"
         for b, lm in enumerate(self._landmarks):
-            if lm.size and (lm.min() < 0 or lm.max() >= p or len(set(lm.tolist())) != lm.size):
-                raise ValueError(f"landmarks must be distinct location ids in 0..{p - 1}, got {lm}")
             self._bit[b, lm] = np.arange(lm.size)
         self._touched = np.where(table.touched < 0, p, table.touched)
         has_joint = table.bent is not None
@@ -43,11 +60,7 @@ class TableWorld:
         ).astype(np.float64)
         self._input_size = self._n_actions + self._state_bits.shape[1] + self.n_landmarks
         self.state = np.full(len(landmarks), table.start, dtype=np.int64)
-        self._surface = Surface(
-            names=tuple(loc.name for loc in box.locations),
-            geodesic=box.geodesic(),
-            orbits=[box.symmetry_orbits(lm) for lm in self._landmarks],
-        )
+        self._surface = box_surface(box, self._landmarks)
 
     @property
     def action_names(self) -> tuple[str, ...]:
@@ -88,14 +101,19 @@ class TableWorld:
         active = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
         nxt = self.table.next[self.state, actions]
         allowed = active & (nxt != REFUSED)
+        events = actions if self.table.slip is None else self.table.slip[self.state, actions]
         self.state = np.where(allowed, nxt, self.state)
-        return Percept(allowed=allowed, x=self.inputs(actions, allowed))
+        return Percept(allowed=allowed, x=self.inputs(events, allowed))
 
-    def inputs(self, actions: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        """x(t) for the current states after ``actions``, zero except in ``rows``."""
+    def inputs(self, events: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """x(t) for the current states after actions felt as ``events``, zero except in ``rows``.
+
+        An event of -1 (a motion that matched no action) leaves the one-hot part empty.
+        """
         b = np.arange(self.batch_size)
         x = np.zeros((self.batch_size, self._input_size))
-        x[b, actions] = 1.0
+        felt = events >= 0
+        x[b[felt], events[felt]] = 1.0
         a, s = self._n_actions, self._state_bits.shape[1]
         x[:, a : a + s] = self._state_bits[self.state]
         if self.n_landmarks:

@@ -37,7 +37,13 @@ class SceneConfig:
     landmark_size: float = 0.047
     """Edge of a landmark patch, in metres (a square is one cell; a small rim stays bare)."""
     landmark_thickness: float = 0.001
-    """Thickness of a landmark patch, in metres; its top face is flush with the surface."""
+    """Thickness of a landmark patch, in metres."""
+    landmark_recess: float = 0.0002
+    """Depth of a patch's top face below the surface, in metres: the patch carries no load."""
+    landmark_gap: float = 0.0006
+    """Distance, in metres, within which a pad's contact with a patch is reported. The patch's
+    ``margin`` is 0 and this is its ``gap``: contacts in [margin, margin + gap) are detected but
+    excluded from the solver, so a patch is sensed and never pushes."""
 
 
 class BadScene(ValueError):
@@ -81,7 +87,8 @@ def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
     for j, loc_id in enumerate(landmarks):
         loc = box.locations[loc_id]
         n = np.array(face_normal(loc.face), dtype=np.float64)
-        centre = np.array(loc.centre, dtype=np.float64) * config.cell / 2 - n * config.landmark_thickness / 2
+        depth = config.landmark_recess + config.landmark_thickness / 2
+        centre = np.array(loc.centre, dtype=np.float64) * config.cell / 2 - n * depth
         size = np.where(n != 0, config.landmark_thickness / 2, half)
         body.add_geom(
             name=f"landmark{j}",
@@ -89,7 +96,8 @@ def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
             pos=centre.tolist(),
             size=size.tolist(),
             rgba=[0.9, 0.3, 0.2, 1.0],
-            friction=[0.5, 0.005, 0.0001],
+            margin=0.0,
+            gap=config.landmark_gap,
             group=0,
         )
     return spec

@@ -43,6 +43,10 @@ class TransitionTable:
     """Index of the RL start state."""
     goal: int
     """Location id of the RL goal."""
+    slip: np.ndarray | None = None
+    """``[S, A]`` the slip event each allowed action is felt as (None: the action itself)."""
+    provenance: dict | None = None
+    """Where a table measured by physics came from (object, parameters, versions)."""
 
     @property
     def n_states(self) -> int:

@@ -112,4 +112,12 @@ def explore_table(summary: dict) -> str:
     )
     widths = [max(len(r[i]) for r in (cols, *rows)) for i in range(len(cols))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in (cols, *rows)]
+    physics = summary.get("physics")
+    if physics:
+        n = max(1, physics["actions"])
+        lines.append(
+            f"physics: {physics['actions']} actions tried, {physics['allowed'] / n:.2f} allowed, "
+            f"{physics['blocked'] / n:.2f} blocked, {physics['lost_contact'] / n:.2f} lost contact, "
+            f"{physics['faults']} faults"
+        )
     return head + "\n".join(lines)

@@ -28,6 +28,10 @@ def haptics(*args: str) -> subprocess.CompletedProcess:
         (["explore", "--hand", "tentacle"], "invalid choice"),
         (["explore", "--world", "dream"], "unknown world"),
         (["graph", "--object", "1x0x1"], "positive integers"),
+        (["explore", "--world", "mujoco", "--hand", "unarticulated"], "articulated hand only"),
+        (["check-physics", "--hand", "unarticulated"], "physical hand"),
+        (["compile", "--object", "2x0x1"], "positive integers"),
+        (["compile", "--runs", "0"], "at least 1"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_code_2(args, needle):
@@ -119,3 +123,62 @@ def test_progress_bar_goes_to_stderr_and_json_stays_clean():
     r = haptics("explore", "--steps", "100", "--window", "50", "--heldout-steps", "10", "--json")
     assert r.returncode == 0
     json.loads(r.stdout)  # nothing but the JSON object on stdout
+
+
+def test_check_physics_json_schema(capsys):
+    assert main(["check-physics", "--object", "1x1x1", "--walk", "100", "--json", "--quiet"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    for part in ("pairs", "walk"):
+        assert set(report[part]) == {"agreement", "n", "disagreements"}
+        assert report[part]["agreement"] >= 0.995
+    assert report["pairs"]["n"] == 720 and report["walk"]["n"] == 100 and report["wall_s"] > 0
+
+
+def test_compile_then_explore_on_the_table(capsys, tmp_path, monkeypatch):
+    monkeypatch.setenv("HAPTICS_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "t.json"
+    assert main(["compile", "--object", "1x1x1", "--runs", "1", "--out", str(out), "--json", "--quiet"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["pairs"] == 720 and report["flagged"] == 0 and out.exists()
+    args = [
+        "explore",
+        "--object",
+        "1x1x1",
+        "--world",
+        "table",
+        "--steps",
+        "120",
+        "--window",
+        "50",
+        "--heldout-steps",
+        "20",
+        "--json",
+        "--quiet",
+    ]
+    assert main(args) == 0
+    captured = capsys.readouterr()
+    table_run = json.loads(captured.out)
+    assert "compiling the physics table" in captured.err  # the cache was empty
+    assert main(["reference" if a == "table" else a for a in args]) == 0
+    reference_run = json.loads(capsys.readouterr().out)
+    assert table_run["p_max"] == reference_run["p_max"]  # the table agrees with the rules: same run
+
+
+def test_explore_on_the_mujoco_world_reports_its_physics(capsys):
+    args = [
+        "explore",
+        "--world",
+        "mujoco",
+        "--steps",
+        "60",
+        "--window",
+        "30",
+        "--heldout-steps",
+        "10",
+        "--json",
+        "--quiet",
+    ]
+    assert main(args) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["config"]["world"] == "mujoco"
+    assert summary["physics"]["faults"] == 0 and summary["physics"]["allowed"] >= 70

@@ -1,0 +1,69 @@
+"""Benchmark: physical actions per second on one core, against the physics-only bound.
+
+The bound is measured in the same run: the physics steps the world actually took per action,
+times the time of one raw ``mj_step`` on the same scene (the hand resting on the cube). The
+ratio says how much of the time is physics, not Python. Usage:
+    python scripts/bench_physics.py [--actions N] [--batch B] [--object cube]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import mujoco
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "disable")
+
+from haptics.box import parse_object
+from haptics.physics import PhysicalHands
+from haptics.rules import ArticulatedRules
+
+
+def raw_step_seconds(hands: PhysicalHands, steps: int = 20_000) -> float:
+    """Seconds per ``mj_step`` of the resting hand (contacts on, servos holding)."""
+    m = hands.models[0]
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, hands.state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    hands._hold(d, hands.poses[0])
+    start = time.perf_counter()
+    mujoco.mj_step(m, d, nstep=steps)
+    return (time.perf_counter() - start) / steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--actions", type=int, default=3000, help="actions per hand")
+    parser.add_argument("--batch", type=int, default=1, help="hands stepped together")
+    parser.add_argument("--object", default="cube")
+    args = parser.parse_args()
+    box = parse_object(args.object)
+    rules = ArticulatedRules(box)
+    hands = PhysicalHands(box, [()] * args.batch)
+    hands.place([rules.start()] * args.batch)
+    rng = np.random.default_rng(0)
+    steps0 = hands.stats.physics_steps
+    start = time.perf_counter()
+    for _ in range(args.actions):
+        hands.act(rng.integers(10, size=args.batch))
+    wall = time.perf_counter() - start
+    n = args.actions * args.batch
+    steps_per_action = (hands.stats.physics_steps - steps0) / n
+    t_step = raw_step_seconds(hands)
+    bound = 1.0 / (steps_per_action * t_step)
+    rate = n / wall
+    s = hands.stats
+    print(f"physics {box.name}, {args.batch} hand(s) x {args.actions} uniformly random actions, one core")
+    print(
+        f"  allowed {s.allowed / s.actions:.2f}, blocked {s.blocked / s.actions:.2f}, lost contact {s.lost_contact / s.actions:.2f}, faults {s.faults}"
+    )
+    print(f"  physics steps per action {steps_per_action:.1f}; raw mj_step {t_step * 1e6:.1f} us")
+    print(f"  physics-only bound   {bound:8.0f} actions/s")
+    print(f"  measured             {rate:8.0f} actions/s")
+    print(f"  ratio measured / bound: {rate / bound:.2f}")
+
+
+if __name__ == "__main__":
+    main()
