@@ -234,7 +234,8 @@ def cmd_check_physics(args: argparse.Namespace) -> int:
         if not part["n"]:
             continue
         print(
-            f"{name}: agreement {part['agreement']:.4f} over {part['n']} actions, {len(part['disagreements'])} disagreements"
+            f"{name}: agreement {part['agreement']:.4f} over {part['n']} actions"
+            f", {len(part['disagreements'])} disagreements"
         )
         for d in part["disagreements"][:20]:
             print(f"  state {d['state']} {d['action']}: expected {d['expected']}, got {d['got']}")
@@ -260,7 +261,8 @@ def cmd_compile(args: argparse.Namespace) -> int:
         print(json.dumps(report))
         return 0
     print(
-        f"{box.name}: {report['pairs']} state-action pairs x {args.runs} runs, {report['flagged']} flagged, {report['wall_s']:.1f} s"
+        f"{box.name}: {report['pairs']} state-action pairs x {args.runs} runs,"
+        f" {report['flagged']} flagged, {report['wall_s']:.1f} s"
     )
     for f in report["flags"][:20]:
         print(f"  state {f['state']} {f['action']}: {', '.join(f['why'])}")

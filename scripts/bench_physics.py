@@ -56,9 +56,8 @@ def main() -> None:
     rate = n / wall
     s = hands.stats
     print(f"physics {box.name}, {args.batch} hand(s) x {args.actions} uniformly random actions, one core")
-    print(
-        f"  allowed {s.allowed / s.actions:.2f}, blocked {s.blocked / s.actions:.2f}, lost contact {s.lost_contact / s.actions:.2f}, faults {s.faults}"
-    )
+    shares = f"allowed {s.allowed / s.actions:.2f}, blocked {s.blocked / s.actions:.2f}"
+    print(f"  {shares}, lost contact {s.lost_contact / s.actions:.2f}, faults {s.faults}")
     print(f"  physics steps per action {steps_per_action:.1f}; raw mj_step {t_step * 1e6:.1f} us")
     print(f"  physics-only bound   {bound:8.0f} actions/s")
     print(f"  measured             {rate:8.0f} actions/s")
