@@ -110,6 +110,8 @@ class PhysicalHands:
         self._data = {id(mm): mujoco.MjData(mm) for mm in cache.values()}
         self._rollout_data = mujoco.MjData(m)
         self._s = _slices(m)
+        self._pose_index = np.array([self._s[f"pose_{k}"].start for k in ("x", "y", "z", "rx", "ry", "rz")])
+        self._hinge_index = self._s["bend"].start
         self.cell = config.scene.cell
         self.pad_half = float(m.geom(HAND_PREFIX + "palm").size[2])
         pad_edge = 2 * float(m.geom(HAND_PREFIX + "palm").size[0])
@@ -241,10 +243,10 @@ class PhysicalHands:
 
     def _tracking_error(self, sensors: np.ndarray, targets: np.ndarray, hinge0: np.ndarray) -> np.ndarray:
         """Per hand, whether the servos lost track (blocked) at any step of ``sensors``."""
-        s, mc = self._s, self.config.motion
-        pos = np.concatenate([sensors[..., s[f"pose_{k}"]] for k in ("x", "y", "z")], axis=-1)
-        rot = np.concatenate([sensors[..., s[f"pose_r{k}"]] for k in ("x", "y", "z")], axis=-1)
-        hinge = sensors[..., s["bend"]][..., 0]
+        mc = self.config.motion
+        pose = sensors[..., self._pose_index]
+        pos, rot = pose[..., 0:3], pose[..., 3:6]
+        hinge = sensors[..., self._hinge_index]
         e_pos = np.linalg.norm(pos - targets[..., 0:3], axis=-1).max(axis=-1) / self.cell
         e_rot = np.linalg.norm(rot - targets[..., 3:6], axis=-1).max(axis=-1)
         e_hinge = np.abs(hinge - (hinge0[:, None] + targets[..., 6])).max(axis=-1)
@@ -352,9 +354,12 @@ class PhysicalHands:
         d = self._data[id(m)]
         mujoco.mj_setState(m, d, self.state[b], STATE)
         self._hold(d, self.poses[b])
-        mujoco.mj_forward(m, d)
         s, mc = self._s, self.config.motion
-        if contacts is None:
+        if contacts is not None:  # the touch bits came from the motion: poses and contacts suffice
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+        else:
+            mujoco.mj_forward(m, d)
             contacts = (
                 int(d.sensordata[s["palm_touch"]][0] > mc.touch_threshold),
                 int(d.sensordata[s["finger_touch"]][0] > mc.touch_threshold),
