@@ -21,6 +21,7 @@ from haptics.reference import reference_world
 from haptics.rules import HANDS, rules_for
 from haptics.scene import BadScene
 from haptics.table import compile_rules
+from learning.checkpoint import BadCheckpoint
 
 WORLDS = ("reference", "table", "mujoco")
 """Worlds ``explore`` can run on: the exact rules, the physics-checked table, live MuJoCo."""
@@ -100,6 +101,33 @@ def _write_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
+def _world_factory(box: Box, hand: str, world: str, k: int):
+    """``make_world(landmark rngs)`` for the named world (landmarks drawn per hand)."""
+
+    def make_world(rngs: list[np.random.Generator]):
+        landmarks = [draw_landmarks(box.n_locations, k, r) for r in rngs]
+        if world == "mujoco":
+            from haptics.mujoco_world import MuJoCoWorld
+
+            return MuJoCoWorld(box, landmarks)
+        if world == "table":
+            from haptics.compile import physics_table
+            from haptics.reference import TableWorld
+
+            table, _ = physics_table(box, log=lambda msg: print(f"haptics: {msg}", file=sys.stderr))
+            return TableWorld(box, table, landmarks)
+        return reference_world(box, hand, landmarks)
+
+    return make_world
+
+
+def _check_world(world: str, hand: str) -> None:
+    if world not in WORLDS:
+        raise UsageError(f"unknown world {world!r}; worlds are {', '.join(WORLDS)}")
+    if world != "reference" and hand not in PHYSICAL_HANDS:
+        raise UsageError(f"the {world} world has the {' and '.join(PHYSICAL_HANDS)} hand only, not {hand!r}")
+
+
 def cmd_explore(args: argparse.Namespace) -> int:
     from learning.explore import BadConfig, ExploreConfig, explore
     from learning.msom import MSOMConfig
@@ -107,8 +135,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
 
     box = _box(args.object)
     k = _resolve_landmarks(box, args.landmarks)
-    if args.world not in WORLDS:
-        raise UsageError(f"unknown world {args.world!r}; worlds are {', '.join(WORLDS)}")
+    _check_world(args.world, args.hand)
     if args.out is not None and args.out.is_dir():
         raise UsageError(f"--out {args.out} is a directory; give a file name")
     try:
@@ -121,26 +148,12 @@ def cmd_explore(args: argparse.Namespace) -> int:
     except (BadConfig, ValueError) as e:
         raise UsageError(str(e)) from e
     seeds = list(range(args.seed, args.seed + args.seeds))
-    if args.world != "reference" and args.hand not in PHYSICAL_HANDS:
-        raise UsageError(f"the {args.world} world has the {' and '.join(PHYSICAL_HANDS)} hand only, not {args.hand!r}")
     made = []
+    factory = _world_factory(box, args.hand, args.world, k)
 
     def make_world(rngs: list[np.random.Generator]):
-        landmarks = [draw_landmarks(box.n_locations, k, r) for r in rngs]
-        if args.world == "mujoco":
-            from haptics.mujoco_world import MuJoCoWorld
-
-            world = MuJoCoWorld(box, landmarks)
-        elif args.world == "table":
-            from haptics.compile import physics_table
-            from haptics.reference import TableWorld
-
-            table, _ = physics_table(box, log=lambda msg: print(f"haptics explore: {msg}", file=sys.stderr))
-            world = TableWorld(box, table, landmarks)
-        else:
-            world = reference_world(box, args.hand, landmarks)
-        made.append(world)
-        return world
+        made.append(factory(rngs))
+        return made[-1]
 
     started = time.perf_counter()
     total = args.steps + args.heldout_steps
@@ -209,6 +222,133 @@ def cmd_graph(args: argparse.Namespace) -> int:
     print(f"  RL start: state {graph['start']} ({box.locations[graph['states'][graph['start']]['location']].name})")
     print(f"  RL goal: location {goal.id} {goal.name}")
     print(f"  shortest legal sequence ({len(graph['shortest'])} actions): {' '.join(graph['shortest'])}")
+    return 0
+
+
+def _default_reach_dir(box: Box, args: argparse.Namespace, k: int) -> Path:
+    return Path("runs") / "reach" / f"{box.name}-{args.world}-{args.mode}-k{k}-s{args.seed}x{args.seeds}-e{args.epochs}"
+
+
+def cmd_reach(args: argparse.Namespace) -> int:
+    import signal
+
+    from learning import checkpoint as ckpt
+    from learning.plots import reach_figure
+    from learning.reach import BadReachConfig, ReachConfig, new_state, random_walk_with_memory, run
+    from learning.report import reach_summary, reach_table
+    from learning.seeding import streams
+
+    if args.resume is not None:
+        meta = ckpt.read_meta(args.resume)
+        context, config, out = meta["context"], ckpt.config_of(meta), args.resume
+        if context.get("complete"):
+            raise UsageError(f"{out}: that run has finished; its results are in {out / 'summary.json'}")
+        box = _box(context["object_spec"])
+        k, world_name, seeds = context["landmarks"], context["world"], meta["seeds"]
+    else:
+        box = _box(args.object)
+        k = _resolve_landmarks(box, args.landmarks)
+        world_name, seeds = args.world, list(range(args.seed, args.seed + args.seeds))
+        try:
+            config = ReachConfig(epochs=args.epochs, mode=args.mode)
+        except BadReachConfig as e:
+            raise UsageError(str(e)) from e
+        out = args.out or _default_reach_dir(box, args, k)
+        if (out / ckpt.META).exists():
+            raise UsageError(f"{out} already holds a run; resume it with --resume {out} or choose another --out")
+        context = {
+            "object": box.name,
+            "object_spec": args.object,
+            "hand": "articulated",
+            "world": world_name,
+            "landmarks": k,
+            "mode": args.mode,
+            "epochs": args.epochs,
+            "seeds": seeds,
+        }
+    _check_world(world_name, "articulated")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / ".writable").touch()
+        (out / ".writable").unlink()
+    except OSError as e:
+        raise UsageError(f"cannot write to {out}: {e}") from e
+    started = time.perf_counter()
+    make_world = _world_factory(box, "articulated", world_name, k)
+    world = make_world([streams(s).landmarks for s in seeds])
+    world.reset("rl")
+    state = new_state(world, seeds, config)
+    if args.resume is not None:
+        ckpt.load_into(state, world, out)
+    can_save = hasattr(world, "snapshot")
+    stopping = {"flag": False}
+
+    def on_signal(signum, frame):
+        stopping["flag"] = True
+
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    last_save = [time.perf_counter()]
+
+    def maybe_save(st) -> None:
+        if can_save and time.perf_counter() - last_save[0] >= args.checkpoint_every:
+            ckpt.save(st, world, out, context)
+            last_save[0] = time.perf_counter()
+
+    total = len(seeds) * config.epochs
+    try:
+        with _progress(total, f"reach {box.name} x{len(seeds)} seeds", not args.quiet) as tick:
+            tick(int(np.minimum(state.epoch, config.epochs).sum()))
+            result = run(state, world, progress=tick, checkpoint=maybe_save, stop=lambda: stopping["flag"])
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    if stopping["flag"]:
+        if not can_save:
+            print(f"haptics reach: interrupted; the {world_name} world cannot be checkpointed", file=sys.stderr)
+            return 130
+        ckpt.save(state, world, out, context)
+        print(f"haptics reach: interrupted; resume with: haptics reach --resume {out}", file=sys.stderr)
+        return 130
+    walk_world = "table" if world_name == "table" else "reference"
+    walk = _world_factory(box, "articulated", walk_world, 0)
+    empty = np.random.default_rng(0)
+    base_attempts, base_reward = random_walk_with_memory(
+        lambda n: walk([empty] * n), seeds, config.epochs, config.max_attempts
+    )
+    optimum = len(compile_rules(rules_for("articulated", box)).shortest_to_goal())
+    context = {**context, "baseline_world": walk_world, "config": dataclasses.asdict(config)}
+    summary = reach_summary(result.attempts, result.reward, base_attempts, optimum, context)
+    summary["wall_s"] = time.perf_counter() - started
+    stages = np.where(np.arange(config.epochs) < config.representation_epochs, 1, 2)
+    rows = np.column_stack(
+        [
+            np.repeat(seeds, config.epochs),
+            np.tile(np.arange(1, config.epochs + 1), len(seeds)),
+            np.tile(stages, len(seeds)),
+            result.attempts.ravel(),
+            result.reward.ravel(),
+            base_attempts.ravel(),
+            base_reward.ravel(),
+        ]
+    )
+    np.savetxt(
+        out / "epochs.csv.gz",
+        rows,
+        fmt="%d",
+        delimiter=",",
+        header="seed,epoch,stage,attempts,reward,baseline_attempts,baseline_reward",
+        comments="",
+    )
+    title = f"{box.name}, {world_name} world, {k} landmarks, {config.mode} mode, {len(seeds)} seeds"
+    reach_figure(result.attempts, result.reward, base_attempts, base_reward, optimum, title, out / "reach.png")
+    _write_json(out / "summary.json", summary)
+    if can_save:
+        ckpt.save(state, world, out, {**context, "complete": True})
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(reach_table(summary))
+        print(f"outputs in {out}: summary.json, epochs.csv.gz, reach.png")
     return 0
 
 
@@ -298,6 +438,21 @@ def build_parser() -> argparse.ArgumentParser:
     gr.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     gr.set_defaults(run=cmd_graph)
 
+    re = sub.add_parser("reach", help="goal-oriented learning on the MSOM (Algorithm 1) against the baseline")
+    re.add_argument("--object", default="cube", help="cube, cuboid or XxYxZ (unit cells); default cube")
+    re.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
+    re.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
+    re.add_argument("--mode", default="paper", choices=("paper", "paper-literal", "improved"), help="default paper")
+    re.add_argument("--seeds", type=_positive, default=30, help="number of seeds (default 30)")
+    re.add_argument("--seed", type=_non_negative, default=0, help="first seed (default 0)")
+    re.add_argument("--epochs", type=_positive, default=50_000, help="epochs, stage 1 included (default 50000)")
+    re.add_argument("--out", type=Path, help="output folder (default runs/reach/...)")
+    re.add_argument("--resume", type=Path, help="continue the interrupted run in this folder")
+    re.add_argument("--checkpoint-every", type=float, default=120.0, help="seconds between checkpoints")
+    re.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    re.add_argument("--quiet", action="store_true", help="no progress bar")
+    re.set_defaults(run=cmd_reach)
+
     ck = sub.add_parser("check-physics", help="agreement of the MuJoCo hand with the reference rules")
     common(ck)
     ck.add_argument("--walk", type=_non_negative, default=2_000, help="random-walk actions (default 2000)")
@@ -330,7 +485,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
     try:
         return args.run(args)
-    except (UsageError, BadTable, BadScene, HandTooLarge) as e:
+    except (UsageError, BadTable, BadScene, HandTooLarge, BadCheckpoint) as e:
         print(f"haptics {args.command}: error: {e}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -57,18 +57,21 @@ class MuJoCoWorld:
     def stats(self) -> PhysicsStats:
         return self.hands.stats
 
-    def reset(self, start: Start, rngs: Sequence[np.random.Generator] | None = None) -> None:
+    def reset(
+        self, start: Start, rngs: Sequence[np.random.Generator] | None = None, rows: np.ndarray | None = None
+    ) -> None:
         table = self._starts
+        which = [int(b) for b in (range(self.batch_size) if rows is None else np.flatnonzero(rows))]
         if start == "rl":
-            ids = [table.start] * self.batch_size
+            ids = [table.start] * len(which)
         elif start == "random":
             if rngs is None or len(rngs) != self.batch_size:
                 raise ValueError(f"a random start needs one generator per hand ({self.batch_size})")
-            ids = [int(rng.integers(table.n_states)) for rng in rngs]
+            ids = [int(rngs[b].integers(table.n_states)) for b in which]
         else:
             raise ValueError(f"unknown start {start!r}; use 'random' or 'rl'")
-        placed = self.hands.place([table.states[i] for i in ids])
-        for b, (i, obs) in enumerate(zip(ids, placed, strict=True)):
+        placed = self.hands.place([table.states[i] for i in ids], rows=which)
+        for b, i, obs in zip(which, ids, placed, strict=True):
             self._location[b] = obs.location if obs.location is not None else table.location[i]
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:

@@ -14,10 +14,15 @@ from haptics.world import Percept, Start, Surface
 
 def box_surface(box: Box, landmarks: Sequence[np.ndarray]) -> Surface:
     """The metrics' view of a box: location names, geodesic distances, each hand's orbits."""
+    orbits: dict[tuple[int, ...], np.ndarray] = {}
+    for lm in landmarks:
+        key = tuple(int(x) for x in lm)
+        if key not in orbits:
+            orbits[key] = box.symmetry_orbits(key)
     return Surface(
         names=tuple(loc.name for loc in box.locations),
         geodesic=box.geodesic(),
-        orbits=[box.symmetry_orbits(lm) for lm in landmarks],
+        orbits=[orbits[tuple(int(x) for x in lm)] for lm in landmarks],
     )
 
 
@@ -82,15 +87,30 @@ class TableWorld:
     def landmarks(self) -> list[np.ndarray]:
         return list(self._landmarks)
 
-    def reset(self, start: Start, rngs: Sequence[np.random.Generator] | None = None) -> None:
+    def reset(
+        self, start: Start, rngs: Sequence[np.random.Generator] | None = None, rows: np.ndarray | None = None
+    ) -> None:
+        which = np.arange(self.batch_size) if rows is None else np.flatnonzero(rows)
         if start == "rl":
-            self.state[:] = self.table.start
+            self.state[which] = self.table.start
         elif start == "random":
             if rngs is None or len(rngs) != self.batch_size:
                 raise ValueError(f"a random start needs one generator per hand ({self.batch_size})")
-            self.state[:] = [rng.integers(self.table.n_states) for rng in rngs]
+            self.state[which] = [rngs[b].integers(self.table.n_states) for b in which]
         else:
             raise ValueError(f"unknown start {start!r}; use 'random' or 'rl'")
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """The world's whole mutable state (for checkpoints)."""
+        return {"state": self.state.copy()}
+
+    def restore(self, snapshot: dict[str, np.ndarray]) -> None:
+        state = np.asarray(snapshot["state"], dtype=np.int64)
+        if state.shape != self.state.shape or state.min() < 0 or state.max() >= self.table.n_states:
+            raise ValueError(
+                f"a snapshot of another world: state shape {state.shape}, ids {state.min()}..{state.max()}"
+            )
+        self.state = state.copy()
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:
         actions = np.asarray(actions, dtype=np.int64)

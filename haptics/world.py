@@ -69,8 +69,13 @@ class World(Protocol):
     @property
     def surface(self) -> Surface: ...
 
-    def reset(self, start: Start, rngs: Sequence[np.random.Generator] | None = None) -> None:
-        """Put every hand at its start; ``"random"`` draws one state per hand from its ``rngs``."""
+    def reset(
+        self, start: Start, rngs: Sequence[np.random.Generator] | None = None, rows: np.ndarray | None = None
+    ) -> None:
+        """Put hands at their start: all, or those where ``rows`` is true.
+
+        ``"random"`` draws one state per reset hand from its generator in ``rngs`` (one per hand).
+        """
         ...
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:

@@ -100,7 +100,7 @@ class ExploreResult:
     """``[B, units, p]`` final hit map."""
 
 
-def _sample_untried(
+def sample_untried(
     probs: np.ndarray, tried: np.ndarray, rows: np.ndarray, rngs: Sequence[np.random.Generator]
 ) -> np.ndarray:
     """For each hand in ``rows``, an untried action drawn proportionally to ``probs``."""
@@ -145,7 +145,7 @@ def _run_phase(
             if tried[pending].all(axis=1).any():
                 raise NoActionAllowed(f"step {t}: a hand has tried every action and none was allowed")
             hidden, probs = generator.forward(pattern)
-            action = _sample_untried(probs.numpy(), tried, pending, rngs)
+            action = sample_untried(probs.numpy(), tried, pending, rngs)
             percept = world.step(action, active=pending)
             generator.train(pattern, hidden, probs, action, percept.allowed, pending)
             tried[pending, action[pending]] = True

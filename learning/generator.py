@@ -1,19 +1,20 @@
 """The next-action generator: an MLP from the MSOM pattern to one probability per action.
 
-A batch of independent networks (one per hand) with hand-written gradients: each training
-signal is the binary cross-entropy of *one* output (the action just tried) against 1 (it was
-allowed) or 0 (it was not), so the backward pass touches one output column. The gradients
-are checked against torch autograd in the tests.
+A batch of independent networks (one per hand, ``learning.mlp.BatchedMLP``) with a
+hand-written update: each training signal is the binary cross-entropy of *one* output (the
+action just tried) against 1 (it was allowed) or 0 (it was not), so the backward pass touches
+one output column. The update is checked against torch autograd in the tests.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Sequence
 
 import numpy as np
 import torch
+
+from learning.mlp import BatchedMLP
 
 
 @dataclasses.dataclass(frozen=True)
@@ -40,27 +41,16 @@ class ActionGenerator:
     def __init__(self, config: GeneratorConfig, pattern_size: int, n_actions: int, seeds: Sequence[int]):
         self.config = config
         self.learning = True
-        bound = 1.0 / math.sqrt(pattern_size)  # torch.nn.Linear's default init range
-        w1, b1 = [], []
-        for seed in seeds:
-            g = torch.Generator().manual_seed(int(seed))
-            w1.append((torch.rand(pattern_size, config.hidden, generator=g, dtype=torch.float64) * 2 - 1) * bound)
-            b1.append((torch.rand(config.hidden, generator=g, dtype=torch.float64) * 2 - 1) * bound)
-        self.w1 = torch.stack(w1)  # [B, N, H]
-        self.b1 = torch.stack(b1)  # [B, H]
-        self.w2 = torch.zeros(len(seeds), config.hidden, n_actions, dtype=torch.float64)  # [B, H, A]
-        self.b2 = torch.zeros(len(seeds), n_actions, dtype=torch.float64)  # [B, A]
+        self.net = BatchedMLP((pattern_size, config.hidden, n_actions), seeds, zero_output=True)
 
     @property
     def batch_size(self) -> int:
-        return self.w1.shape[0]
+        return self.net.batch_size
 
     def forward(self, pattern: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
         """Hidden activity ``[B, H]`` and action probabilities ``[B, A]``."""
-        p = torch.from_numpy(np.ascontiguousarray(pattern, dtype=np.float64))
-        h = torch.tanh(torch.baddbmm(self.b1[:, None, :], p[:, None, :], self.w1)[:, 0])
-        g = torch.sigmoid(torch.baddbmm(self.b2[:, None, :], h[:, None, :], self.w2)[:, 0])
-        return h, g
+        h, logits = self.net.forward(torch.from_numpy(np.ascontiguousarray(pattern, dtype=np.float64)))
+        return h, torch.sigmoid(logits)
 
     def probabilities(self, pattern: np.ndarray) -> np.ndarray:
         return self.forward(pattern)[1].numpy()
@@ -86,10 +76,11 @@ class ActionGenerator:
         mask = torch.from_numpy(np.asarray(rows, dtype=np.float64))
         p = torch.from_numpy(np.ascontiguousarray(pattern, dtype=np.float64))
         lr = self.config.lr
+        net = self.net
         delta = (probs[b, a] - y) * mask  # dBCE/dlogit of the tried output; 0 outside rows
-        w2a = self.w2[b, :, a]  # [B, H], before its update
+        w2a = net.w2[b, :, a]  # [B, H], before its update
         dz1 = (delta[:, None] * w2a) * (1.0 - hidden * hidden)  # [B, H]
-        self.w2[b, :, a] = w2a - (lr * delta)[:, None] * hidden
-        self.b2[b, a] -= lr * delta
-        self.w1.baddbmm_(p[:, :, None], dz1[:, None, :], alpha=-lr)
-        self.b1.sub_(dz1, alpha=lr)
+        net.w2[b, :, a] = w2a - (lr * delta)[:, None] * hidden
+        net.b2[b, a] -= lr * delta
+        net.w1.baddbmm_(p[:, :, None], dz1[:, None, :], alpha=-lr)
+        net.b1.sub_(dz1, alpha=lr)

@@ -132,3 +132,59 @@ class MergeSOM:
             self.t[rows] += 1
         self.context[active] = merged[active]
         return pattern, winner
+
+
+class FrozenMSOM:
+    """A trained MergeSOM that no longer learns, answering from a cache.
+
+    Frozen, the map's pattern and winner depend only on the input x(t) and the previous
+    winner (which fixes the merged context), so each (hand, previous winner, input) is worked
+    out once, by the map's own equations, and looked up after that. ``extra(patterns)`` may
+    add rows computed from new patterns (e.g. a frozen generator's output) to the cache.
+    """
+
+    def __init__(self, msom: MergeSOM, extra=None):
+        self.msom = msom
+        iota = msom.config.iota
+        self._merged = (1.0 - iota) * msom.w + iota * msom.c  # [B, n^2, m]: context after each winner
+        self._cache: list[dict] = [{} for _ in range(msom.batch_size)]
+        self._extra = extra
+        self.previous = np.full(msom.batch_size, -1, dtype=np.int64)
+        """Each hand's previous winner; -1 at the start of a sequence (context 0)."""
+        self._bits = None
+
+    def reset(self, rows: np.ndarray) -> None:
+        self.previous[rows] = -1
+
+    def _keys(self, x: np.ndarray) -> list[bytes]:
+        return [row.tobytes() for row in np.packbits(x.astype(bool), axis=1)]
+
+    def step(self, x: np.ndarray, rows: np.ndarray):
+        """Patterns, winners and extras of the hands in ``rows`` (bool ``[B]``) for inputs ``x``.
+
+        Returns ``(idx, patterns [R, n^2], winners [R], extras)`` for ``idx = flatnonzero(rows)``.
+        """
+        idx = np.flatnonzero(rows)
+        keys = self._keys(x[idx])
+        found = [self._cache[b].get((int(self.previous[b]), k)) for b, k in zip(idx, keys, strict=True)]
+        missing = [i for i, f in enumerate(found) if f is None]
+        if missing:
+            b = idx[missing]
+            som = self.msom
+            ctx = np.where((self.previous[b] >= 0)[:, None], self._merged[b, np.maximum(self.previous[b], 0)], 0.0)
+            z = som.config.zeta
+            d = (1.0 - z) * ((x[b][:, None, :] - som.w[b]) ** 2).sum(-1) + z * ((ctx[:, None, :] - som.c[b]) ** 2).sum(
+                -1
+            )
+            winner = d.argmin(axis=1)
+            a = np.exp(-som.config.nu * (d - d.min(axis=1, keepdims=True)))
+            pattern = a / a.sum(axis=1, keepdims=True)
+            extras = self._extra(b, pattern) if self._extra else [None] * len(b)
+            for j, i in enumerate(missing):
+                entry = (pattern[j], int(winner[j]), extras[j])
+                self._cache[idx[i]][(int(self.previous[idx[i]]), keys[i])] = entry
+                found[i] = entry
+        patterns = np.stack([f[0] for f in found]) if found else np.zeros((0, self.msom.pattern_size))
+        winners = np.array([f[1] for f in found], dtype=np.int64)
+        self.previous[idx] = winners
+        return idx, patterns, winners, [f[2] for f in found]

@@ -58,3 +58,54 @@ def landmark_figure(summaries: Sequence[dict], path: Path, phase: str = "held_ou
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def _rolling(values, width: int):
+    import numpy as np
+
+    width = max(1, min(width, len(values)))
+    kernel = np.ones(width) / width
+    return np.convolve(values, kernel, mode="valid"), np.arange(width - 1, len(values)) + 1
+
+
+def reach_figure(attempts, reward, baseline, baseline_reward, optimum: int, title: str, path: Path) -> Path:
+    """Figure 6: median attempts per epoch (model, baseline, optimum) and median reward."""
+    import numpy as np
+
+    model_m, base_m = np.median(attempts, axis=0), np.median(baseline, axis=0)
+    width = max(1, len(model_m) // 200)
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(9, 8), sharex=True)
+    for values, label, color in ((model_m, "model", "tab:blue"), (base_m, "random walk with memory", "tab:orange")):
+        smooth, x = _rolling(values, width)
+        ax1.plot(x, smooth, color=color, label=label)
+    ax1.axhline(optimum, color="k", ls="--", lw=1, label=f"optimum ({optimum})")
+    ax1.axhline(12.5, color="tab:blue", ls=":", lw=1, label="paper: model 12.5")
+    ax1.axhline(13.5, color="tab:orange", ls=":", lw=1, label="paper: baseline 13.5")
+    ax1.set_ylabel(f"median attempts per epoch\n(rolling mean over {width} epochs)")
+    ax1.set_ylim(0, 105)
+    ax1.legend(fontsize=8)
+    ax1.grid(alpha=0.3)
+    tail = max(1, len(model_m) // 10)
+    inset = ax1.inset_axes([0.45, 0.35, 0.5, 0.3])
+    xs = np.arange(len(model_m) - tail, len(model_m)) + 1
+    inset.plot(xs, _rolling(model_m, width)[0][-tail:], color="tab:blue")
+    inset.plot(xs, _rolling(base_m, width)[0][-tail:], color="tab:orange")
+    inset.axhline(optimum, color="k", ls="--", lw=1)
+    inset.set_title("last tenth", fontsize=8)
+    inset.tick_params(labelsize=7)
+    for values, label, color in (
+        (np.median(reward, axis=0), "model", "tab:blue"),
+        (np.median(baseline_reward, axis=0), "random walk with memory", "tab:orange"),
+    ):
+        smooth, x = _rolling(values, width)
+        ax2.plot(x, smooth, color=color, label=label)
+    ax2.set_ylabel("median reward per epoch")
+    ax2.set_xlabel("epoch")
+    ax2.legend(fontsize=8)
+    ax2.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -121,3 +121,58 @@ def explore_table(summary: dict) -> str:
             f"{physics['faults']} faults"
         )
     return head + "\n".join(lines)
+
+
+PAPER_REACH = {"model": 12.5, "baseline": 13.5}
+"""The paper's final median attempts on the cube (section 5.3), for reference beside ours."""
+
+
+def reach_windows(epochs: int) -> tuple[int, int]:
+    """(first epoch of the U test, epochs averaged for the final figure).
+
+    The paper tests epochs 45,000 to 50,000 of 50,000: the last tenth; the final figure is the
+    per-epoch median over seeds, averaged over the last 500 epochs (or the last tenth if fewer).
+    """
+    return epochs - max(1, epochs // 10), min(500, max(1, epochs // 10))
+
+
+def reach_summary(attempts: np.ndarray, reward: np.ndarray, baseline: np.ndarray, optimum: int, context: dict) -> dict:
+    """The stable JSON schema of ``haptics reach --json``."""
+    epochs = attempts.shape[1]
+    first_test, final = reach_windows(epochs)
+    model_median = np.median(attempts, axis=0)
+    base_median = np.median(baseline, axis=0)
+    test = stats.mannwhitneyu(model_median[first_test:], base_median[first_test:], alternative="less")
+    return {
+        "final_median_attempts": {
+            "model": float(model_median[-final:].mean()),
+            "baseline": float(base_median[-final:].mean()),
+            "optimum": int(optimum),
+        },
+        "paper_final_median_attempts": PAPER_REACH,
+        "last_epoch_median_attempts": {"model": float(model_median[-1]), "baseline": float(base_median[-1])},
+        "final_median_reward": float(np.median(reward, axis=0)[-final:].mean()),
+        "mann_whitney_p": float(test.pvalue),
+        "mann_whitney_u": float(test.statistic),
+        "tested_epochs": [int(first_test), int(epochs)],
+        "final_window": int(final),
+        "config": context,
+        "versions": versions(),
+    }
+
+
+def reach_table(summary: dict) -> str:
+    f, paper = summary["final_median_attempts"], summary["paper_final_median_attempts"]
+    cfg = summary["config"]
+    lo, hi = summary["tested_epochs"]
+    lines = [
+        f"{cfg['object']}, {cfg['world']} world, {cfg['landmarks']} landmarks, {cfg['mode']} mode, "
+        f"{len(cfg['seeds'])} seeds x {cfg['epochs']} epochs",
+        f"median attempts per epoch (mean of the last {summary['final_window']} epochs' medians over seeds):",
+        f"  model     {f['model']:7.2f}   (paper {paper['model']})",
+        f"  baseline  {f['baseline']:7.2f}   (random walk with memory; paper {paper['baseline']})",
+        f"  optimum   {f['optimum']:7d}   (shortest legal sequence)",
+        f"one-sided Mann-Whitney U (model < baseline) over epochs {lo + 1}-{hi}: p = {summary['mann_whitney_p']:.3g}",
+        f"wall time {summary['wall_s']:.1f} s",
+    ]
+    return "\n".join(lines)

@@ -31,13 +31,16 @@ class Streams:
     """Action sampling during goal-oriented learning."""
     network_seed: int
     """Seeds the torch initialisation of actor and critic."""
+    baseline: np.random.Generator
+    """Draws the random walk with memory's actions."""
 
 
 def streams(seed: int) -> Streams:
     if seed < 0:
         raise ValueError(f"seeds must be non-negative, got {seed}")
     seq = np.random.SeedSequence(seed)
-    land, start, actions, msom, gen, held, rl, net = seq.spawn(8)
+    # spawn(n) gives the same first children for any n: adding a stream keeps the others.
+    land, start, actions, msom, gen, held, rl, net, base = seq.spawn(9)
     return Streams(
         landmarks=np.random.default_rng(land),
         start=np.random.default_rng(start),
@@ -47,4 +50,5 @@ def streams(seed: int) -> Streams:
         heldout=np.random.default_rng(held),
         rl=np.random.default_rng(rl),
         network_seed=int(net.generate_state(1)[0]),
+        baseline=np.random.default_rng(base),
     )

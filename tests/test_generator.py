@@ -14,13 +14,13 @@ def test_uniform_before_training():
 
 def autograd_step(gen: ActionGenerator, b: int, pattern, action: int, target: float, lr: float):
     """The same SGD step written the ordinary way: nn layers, BCE loss, backward."""
-    l1 = torch.nn.Linear(pattern.shape[1], gen.w1.shape[2]).double()
-    l2 = torch.nn.Linear(gen.w1.shape[2], gen.w2.shape[2]).double()
+    l1 = torch.nn.Linear(pattern.shape[1], gen.net.w1.shape[2]).double()
+    l2 = torch.nn.Linear(gen.net.w1.shape[2], gen.net.w2.shape[2]).double()
     with torch.no_grad():
-        l1.weight.copy_(gen.w1[b].T)
-        l1.bias.copy_(gen.b1[b])
-        l2.weight.copy_(gen.w2[b].T)
-        l2.bias.copy_(gen.b2[b])
+        l1.weight.copy_(gen.net.w1[b].T)
+        l1.bias.copy_(gen.net.b1[b])
+        l2.weight.copy_(gen.net.w2[b].T)
+        l2.bias.copy_(gen.net.b2[b])
     out = torch.sigmoid(l2(torch.tanh(l1(torch.from_numpy(pattern[b])))))
     loss = torch.nn.functional.binary_cross_entropy(out[action], torch.tensor(target, dtype=torch.float64))
     opt = torch.optim.SGD([*l1.parameters(), *l2.parameters()], lr=lr)
@@ -35,19 +35,19 @@ def test_hand_written_gradients_match_autograd():
     gen = ActionGenerator(cfg, 5, 4, [11, 12, 13])
     rng = np.random.default_rng(0)
     with torch.no_grad():  # leave the zero start so that every layer's gradient is exercised
-        gen.w2.copy_(torch.from_numpy(rng.normal(size=gen.w2.shape)))
-        gen.b2.copy_(torch.from_numpy(rng.normal(size=gen.b2.shape)))
+        gen.net.w2.copy_(torch.from_numpy(rng.normal(size=gen.net.w2.shape)))
+        gen.net.b2.copy_(torch.from_numpy(rng.normal(size=gen.net.b2.shape)))
     pattern = rng.dirichlet(np.ones(5), size=3)
     actions, targets = np.array([2, 0, 3]), np.array([1.0, 0.0, 1.0])
     rows = np.array([True, True, False])
     expected = [autograd_step(gen, b, pattern, int(actions[b]), float(targets[b]), cfg.lr) for b in range(2)]
-    before = [t.clone() for t in (gen.w1[2], gen.b1[2], gen.w2[2], gen.b2[2])]
+    before = [t.clone() for t in (gen.net.w1[2], gen.net.b1[2], gen.net.w2[2], gen.net.b2[2])]
     hidden, probs = gen.forward(pattern)
     gen.train(pattern, hidden, probs, actions, targets, rows)
     for b in range(2):
-        for got, want in zip((gen.w1[b], gen.b1[b], gen.w2[b], gen.b2[b]), expected[b], strict=True):
+        for got, want in zip((gen.net.w1[b], gen.net.b1[b], gen.net.w2[b], gen.net.b2[b]), expected[b], strict=True):
             torch.testing.assert_close(got, want, rtol=1e-10, atol=1e-12)
-    for got, want in zip((gen.w1[2], gen.b1[2], gen.w2[2], gen.b2[2]), before, strict=True):
+    for got, want in zip((gen.net.w1[2], gen.net.b1[2], gen.net.w2[2], gen.net.b2[2]), before, strict=True):
         assert torch.equal(got, want)  # a row outside ``rows`` is untouched
 
 

@@ -1,0 +1,223 @@
+"""Goal-oriented learning: TD steps by hand, the baseline's memory, caps, freezing, the fast
+path against the plain autograd loop, reproducibility and resuming."""
+
+import copy
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from haptics.box import draw_landmarks, parse_object
+from haptics.reference import reference_world
+from haptics.world import Percept
+from learning import checkpoint as ckpt
+from learning.mlp import BatchedMLP
+from learning.reach import (
+    BadReachConfig,
+    ReachConfig,
+    freeze,
+    new_state,
+    random_walk_with_memory,
+    reach,
+    run,
+    run_naive,
+    stage1_step,
+    td_error,
+)
+from learning.seeding import streams
+
+CUBE = parse_object("cube")
+
+
+def cube_world(seeds, k=3):
+    return reference_world(CUBE, "articulated", [draw_landmarks(24, k, streams(s).landmarks) for s in seeds])
+
+
+def test_one_td_step_worked_by_hand():
+    """A critic with one hidden unit: v(s) = w2 tanh(w1 . s + b1) + b2, one step of lr delta grad v."""
+    net = BatchedMLP((2, 1, 1), [0], dtype=torch.float64)
+    w1, b1, w2, b2 = np.array([0.5, -0.25]), 0.1, 0.8, -0.2
+    net.w1[0, :, 0] = torch.tensor(w1)
+    net.b1[0, 0], net.w2[0, 0, 0], net.b2[0, 0] = b1, w2, b2
+    s, s_next = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    v = lambda x: w2 * math.tanh(w1 @ x + b1) + b2  # noqa: E731
+    r, gamma, lr = -1.0, 0.95, 0.1
+    delta = r + gamma * v(s_next) - v(s)
+    got = td_error(torch.tensor([r]), torch.tensor([v(s)]), torch.tensor([v(s_next)]), torch.tensor([False]), gamma)
+    assert float(got[0]) == pytest.approx(delta)
+    assert float(
+        td_error(torch.tensor([1.0]), torch.tensor([v(s)]), torch.tensor([9.0]), torch.tensor([True]), gamma)[0]
+    ) == pytest.approx(1 - v(s))
+    h = math.tanh(w1 @ s + b1)
+    hidden, out = net.forward(torch.tensor(s)[None])
+    assert float(out[0, 0]) == pytest.approx(v(s))
+    net.ascend(torch.tensor(s)[None], hidden, torch.tensor([[delta]], dtype=torch.float64), lr)
+    assert float(net.w2[0, 0, 0]) == pytest.approx(w2 + lr * delta * h)
+    assert float(net.b2[0, 0]) == pytest.approx(b2 + lr * delta)
+    np.testing.assert_allclose(net.w1[0, :, 0].numpy(), w1 + lr * delta * w2 * (1 - h * h) * s)
+    assert float(net.b1[0, 0]) == pytest.approx(b1 + lr * delta * w2 * (1 - h * h))
+
+
+def test_batched_ascent_matches_autograd():
+    net = BatchedMLP((5, 4, 3), [1, 2], dtype=torch.float64)
+    x = torch.rand(2, 5, dtype=torch.float64)
+    d_out = torch.rand(2, 3, dtype=torch.float64)
+    expected = []
+    for b in range(2):
+        params = [t[b].clone().requires_grad_(True) for t in (net.w1, net.b1, net.w2, net.b2)]
+        out = torch.tanh(x[b] @ params[0] + params[1]) @ params[2] + params[3]
+        (out * d_out[b]).sum().backward()
+        expected.append([(p + 0.1 * p.grad).detach() for p in params])
+    h, _ = net.forward(x)
+    net.ascend(x, h, d_out, 0.1)
+    for b in range(2):
+        for got, want in zip((net.w1[b], net.b1[b], net.w2[b], net.b2[b]), expected[b], strict=True):
+            torch.testing.assert_close(got, want)
+
+
+class ScriptedWorld:
+    """Hand h reaches the goal on its ``script[h]``-th attempt (0: never); every action allowed."""
+
+    action_names = tuple(f"a{i}" for i in range(10))
+    input_size = 13
+
+    def __init__(self, script):
+        self.script = np.asarray(script)
+        self.batch_size = len(script)
+        self.t = np.zeros(self.batch_size, dtype=np.int64)
+
+    def reset(self, start, rngs=None, rows=None):
+        self.t[:] = 0
+
+    def step(self, actions, active=None):
+        active = np.ones(self.batch_size, bool) if active is None else active
+        self.t[active] += 1
+        return Percept(allowed=active.copy(), x=np.zeros((self.batch_size, 13)))
+
+    def locations(self):
+        return np.where((self.script > 0) & (self.t >= self.script), 1, 0)
+
+    def goal(self):
+        return 1
+
+
+def test_the_baseline_remembers_its_shortest_walk():
+    walks = [[30, 50, 0, 20, 25, 0], [0, 0, 80, 0, 90, 60]]  # attempts to the goal per epoch; 0: never
+    made = []
+
+    def make(n):
+        made.append(n)
+        return ScriptedWorld(np.array(walks).ravel())
+
+    attempts, reward = random_walk_with_memory(make, [0, 1], epochs=6, max_attempts=100, chunk=6)
+    assert made == [12]
+    assert attempts.tolist() == [[30, 30, 30, 20, 20, 20], [100, 100, 80, 80, 80, 60]]
+    assert reward.tolist() == [[-28, -28, -28, -18, -18, -18], [-100, -100, -78, -78, -78, -58]]
+
+
+def test_the_baseline_is_the_same_alone_or_in_a_batch_and_never_grows():
+    make = lambda n: reference_world(CUBE, "articulated", [np.array([], dtype=int)] * n)  # noqa: E731
+    alone, _ = random_walk_with_memory(make, [4], 300, 100, chunk=70)
+    batch, _ = random_walk_with_memory(make, [3, 4], 300, 100, chunk=70)
+    np.testing.assert_array_equal(alone[0], batch[1])
+    assert (np.diff(batch, axis=1) <= 0).all()
+
+
+def test_an_epoch_stops_at_the_attempt_cap():
+    world = ScriptedWorld([0, 0])  # the goal is never reached
+    state = new_state(world, [0, 1], ReachConfig(epochs=4, representation_epochs=2, max_attempts=7))
+    world.reset("rl")
+    result = run(state, world)
+    assert (result.attempts == 7).all() and (result.reward == -7).all()
+
+
+def stage1(seeds, config, k=3):
+    world = cube_world(seeds, k)
+    world.reset("rl")
+    state = new_state(world, seeds, config)
+    while (state.epoch < config.representation_epochs).any():
+        stage1_step(state, world, world.goal())
+    freeze(state)
+    return state, world
+
+
+def test_frozen_weights_stay_frozen():
+    state, world = stage1([0, 1], ReachConfig(epochs=15, representation_epochs=5, max_attempts=40))
+    before = [state.msom.w.copy(), state.msom.c.copy()] + [t.clone() for t in state.generator.net.tensors().values()]
+    actor0 = state.actor.w1.clone()
+    run(state, world)
+    after = [state.msom.w, state.msom.c, *state.generator.net.tensors().values()]
+    for a, b in zip(before, after, strict=True):
+        assert (a == b).all()
+    assert not torch.equal(actor0, state.actor.w1)  # while the actor did learn
+
+
+@pytest.mark.parametrize("mode", ["paper", "paper-literal", "improved"])
+def test_fast_path_equals_the_plain_autograd_loop(mode):
+    seeds = [0, 1]
+    state, world = stage1(seeds, ReachConfig(epochs=16, representation_epochs=6, mode=mode, max_attempts=40))
+    twin = copy.deepcopy(state)
+    fast = run(state, world)
+    naive = run_naive(twin, [cube_world([s]) for s in seeds])
+    np.testing.assert_array_equal(fast.attempts, naive.attempts)
+    np.testing.assert_array_equal(fast.reward, naive.reward)
+
+
+def test_same_seed_same_run_alone_or_in_a_batch():
+    cfg = ReachConfig(epochs=12, representation_epochs=4, max_attempts=40)
+    alone = reach(lambda rngs: cube_world([7]), [7], cfg)
+    batch = reach(lambda rngs: cube_world([6, 7]), [6, 7], cfg)
+    again = reach(lambda rngs: cube_world([6, 7]), [6, 7], cfg)
+    np.testing.assert_array_equal(alone.attempts[0], batch.attempts[1])
+    np.testing.assert_array_equal(batch.attempts, again.attempts)
+
+
+@pytest.mark.parametrize("stop_after", [40, 250])  # in stage 1, and in stage 2
+def test_resume_equals_uninterrupted(tmp_path, stop_after):
+    seeds, cfg = [0, 1], ReachConfig(epochs=12, representation_epochs=4, max_attempts=40)
+    world = cube_world(seeds)
+    world.reset("rl")
+    whole = run(new_state(world, seeds, cfg), world)
+
+    world = cube_world(seeds)
+    world.reset("rl")
+    state = new_state(world, seeds, cfg)
+    steps = [0]
+
+    def stop():
+        steps[0] += 1
+        return steps[0] >= stop_after
+
+    run(state, world, stop=stop)
+    ckpt.save(state, world, tmp_path, {"note": "test"})
+    world2 = cube_world(seeds)
+    resumed_state = new_state(world2, seeds, ckpt.config_of(ckpt.read_meta(tmp_path)))
+    ckpt.load_into(resumed_state, world2, tmp_path)
+    resumed = run(resumed_state, world2)
+    np.testing.assert_array_equal(whole.attempts, resumed.attempts)
+    np.testing.assert_array_equal(whole.reward, resumed.reward)
+
+
+def test_corrupt_checkpoints_are_refused_by_name(tmp_path):
+    seeds, cfg = [0], ReachConfig(epochs=3, representation_epochs=1)
+    world = cube_world(seeds)
+    world.reset("rl")
+    state = new_state(world, seeds, cfg)
+    with pytest.raises(ckpt.BadCheckpoint, match="no checkpoint"):
+        ckpt.read_meta(tmp_path)
+    ckpt.save(state, world, tmp_path, {})
+    (tmp_path / ckpt.ARRAYS).write_bytes(b"garbage")
+    with pytest.raises(ckpt.BadCheckpoint, match="do not match"):
+        ckpt.load_into(state, world, tmp_path)
+    (tmp_path / ckpt.META).write_text("{nope")
+    with pytest.raises(ckpt.BadCheckpoint, match="not a readable checkpoint"):
+        ckpt.read_meta(tmp_path)
+
+
+@pytest.mark.parametrize(
+    "bad", [{"mode": "magic"}, {"epochs": 0}, {"representation_epochs": 60, "epochs": 50}, {"gamma": 1.5}]
+)
+def test_bad_configs(bad):
+    with pytest.raises(BadReachConfig):
+        ReachConfig(**bad)
