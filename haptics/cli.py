@@ -250,7 +250,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
         k = _resolve_landmarks(box, args.landmarks)
         world_name, seeds = args.world, list(range(args.seed, args.seed + args.seeds))
         try:
-            config = ReachConfig(epochs=args.epochs, mode=args.mode)
+            config = ReachConfig(epochs=args.epochs, representation_epochs=args.representation_epochs, mode=args.mode)
         except BadReachConfig as e:
             raise UsageError(str(e)) from e
         out = args.out or _default_reach_dir(box, args, k)
@@ -264,6 +264,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
             "landmarks": k,
             "mode": args.mode,
             "epochs": args.epochs,
+            "representation_epochs": args.representation_epochs,
             "seeds": seeds,
         }
     _check_world(world_name, "articulated")
@@ -446,6 +447,7 @@ def build_parser() -> argparse.ArgumentParser:
     re.add_argument("--seeds", type=_positive, default=30, help="number of seeds (default 30)")
     re.add_argument("--seed", type=_non_negative, default=0, help="first seed (default 0)")
     re.add_argument("--epochs", type=_positive, default=50_000, help="epochs, stage 1 included (default 50000)")
+    re.add_argument("--representation-epochs", type=_non_negative, default=50, help="stage 1 epochs (default 50)")
     re.add_argument("--out", type=Path, help="output folder (default runs/reach/...)")
     re.add_argument("--resume", type=Path, help="continue the interrupted run in this folder")
     re.add_argument("--checkpoint-every", type=float, default=120.0, help="seconds between checkpoints")

@@ -69,10 +69,16 @@ class ReachConfig:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise BadReachConfig(f"unknown mode {self.mode!r}; modes are {', '.join(MODES)}")
-        if self.epochs < 1 or not 0 <= self.representation_epochs <= self.epochs:
-            raise BadReachConfig(f"need epochs >= 1 and 0 <= representation_epochs <= epochs, got {self}")
-        if self.max_attempts < 1 or not 0.0 <= self.gamma <= 1.0:
-            raise BadReachConfig(f"need max_attempts >= 1 and gamma in [0, 1], got {self}")
+        if self.epochs < 1:
+            raise BadReachConfig(f"epochs must be at least 1, got {self.epochs}")
+        if not 0 <= self.representation_epochs <= self.epochs:
+            raise BadReachConfig(
+                f"representation epochs ({self.representation_epochs}) must lie in 0..epochs ({self.epochs})"
+            )
+        if self.max_attempts < 1:
+            raise BadReachConfig(f"max_attempts must be at least 1, got {self.max_attempts}")
+        if not 0.0 <= self.gamma <= 1.0:
+            raise BadReachConfig(f"gamma must lie in [0, 1], got {self.gamma}")
 
     @property
     def learning_rates(self) -> tuple[float, float]:
