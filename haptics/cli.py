@@ -419,6 +419,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--object", default="cube", help="cube, cuboid or XxYxZ (unit cells); default cube")
         p.add_argument("--hand", default="articulated", choices=sorted(HANDS), help="default articulated")
 
+    def outputs(p: argparse.ArgumentParser, progress: bool = True) -> None:
+        p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        if progress:
+            p.add_argument("--quiet", action="store_true", help="no progress bar")
+
     ex = sub.add_parser("explore", help="explore an object and score the MSOM's place code")
     common(ex)
     ex.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
@@ -430,13 +435,12 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--heldout-steps", type=_non_negative, default=1_000, help="held-out steps (default 1000)")
     ex.add_argument("--nu", type=float, default=10.0, help="MSOM activity sharpness nu (default 10)")
     ex.add_argument("--out", type=Path, help="also write the JSON result to this file")
-    ex.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    ex.add_argument("--quiet", action="store_true", help="no progress bar")
+    outputs(ex)
     ex.set_defaults(run=cmd_explore)
 
     gr = sub.add_parser("graph", help="the reference state graph reachable from the RL start")
     common(gr)
-    gr.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    outputs(gr, progress=False)
     gr.set_defaults(run=cmd_graph)
 
     re = sub.add_parser("reach", help="goal-oriented learning on the MSOM (Algorithm 1) against the baseline")
@@ -451,16 +455,14 @@ def build_parser() -> argparse.ArgumentParser:
     re.add_argument("--out", type=Path, help="output folder (default runs/reach/...)")
     re.add_argument("--resume", type=Path, help="continue the interrupted run in this folder")
     re.add_argument("--checkpoint-every", type=float, default=120.0, help="seconds between checkpoints")
-    re.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    re.add_argument("--quiet", action="store_true", help="no progress bar")
+    outputs(re)
     re.set_defaults(run=cmd_reach)
 
     ck = sub.add_parser("check-physics", help="agreement of the MuJoCo hand with the reference rules")
     common(ck)
     ck.add_argument("--walk", type=_non_negative, default=2_000, help="random-walk actions (default 2000)")
     ck.add_argument("--seed", type=_non_negative, default=0, help="seed of the walk (default 0)")
-    ck.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    ck.add_argument("--quiet", action="store_true", help="no progress bar")
+    outputs(ck)
     ck.set_defaults(run=cmd_check_physics)
 
     co = sub.add_parser("compile", help="run every state-action pair through MuJoCo into a cached table")
@@ -468,8 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--runs", type=_positive, default=3, help="runs per pair: the nominal start, then perturbed")
     co.add_argument("--seed", type=_non_negative, default=0, help="seed of the perturbations (default 0)")
     co.add_argument("--out", type=Path, help="table file (default: the cache that --world table reads)")
-    co.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    co.add_argument("--quiet", action="store_true", help="no progress bar")
+    outputs(co)
     co.set_defaults(run=cmd_compile)
     return parser
 

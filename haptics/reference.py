@@ -41,30 +41,17 @@ def check_landmarks(box: Box, landmarks: Sequence[np.ndarray]) -> list[np.ndarra
     return out
 
 
-class TableWorld:
-    """A batch of hands stepping on one transition table, each with its own landmarks.
+class BoxWorld:
+    """What every world on a box shares: each hand's landmarks, the metrics' surface, the layout
+    of x(t) (one-hot action ++ state bits ++ landmark bits), and the checks of its inputs."""
 
-    Implements ``haptics.world.World``.
-    """
-
-    def __init__(self, box: Box, table: TransitionTable, landmarks: Sequence[np.ndarray]):
+    def __init__(self, box: Box, landmarks: Sequence[np.ndarray], table: TransitionTable, state_bits: int):
         self.box = box
         self.table = table
         self._landmarks = check_landmarks(box, landmarks)
         self.n_landmarks = len(self._landmarks[0])
-        p = box.n_locations
-        # bit[b, location] = index of that location's landmark bit for hand b, or -1.
-        self._bit = np.full((len(landmarks), p + 1), -1, dtype=np.int64)  # column p: "in the air"
-        for b, lm in enumerate(self._landmarks):
-            self._bit[b, lm] = np.arange(lm.size)
-        self._touched = np.where(table.touched < 0, p, table.touched)
-        has_joint = table.bent is not None
         self._n_actions = len(table.actions)
-        self._state_bits = np.concatenate(
-            ([table.bent[:, None]] if has_joint else []) + [table.contacts], axis=1
-        ).astype(np.float64)
-        self._input_size = self._n_actions + self._state_bits.shape[1] + self.n_landmarks
-        self.state = np.full(len(landmarks), table.start, dtype=np.int64)
+        self._input_size = self._n_actions + state_bits + self.n_landmarks
         self._surface = box_surface(box, self._landmarks)
 
     @property
@@ -87,18 +74,56 @@ class TableWorld:
     def landmarks(self) -> list[np.ndarray]:
         return list(self._landmarks)
 
+    def goal(self) -> int:
+        return self.table.goal
+
+    def _start_states(
+        self, start: Start, rngs: Sequence[np.random.Generator] | None, rows: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The hands to reset and the table state each starts in."""
+        which = np.arange(self.batch_size) if rows is None else np.flatnonzero(rows)
+        if start == "rl":
+            return which, np.full(len(which), self.table.start, dtype=np.int64)
+        if start == "random":
+            if rngs is None or len(rngs) != self.batch_size:
+                raise ValueError(f"a random start needs one generator per hand ({self.batch_size})")
+            return which, np.array([rngs[b].integers(self.table.n_states) for b in which], dtype=np.int64)
+        raise ValueError(f"unknown start {start!r}; use 'random' or 'rl'")
+
+    def _checked(self, actions: np.ndarray) -> np.ndarray:
+        actions = np.asarray(actions, dtype=np.int64)
+        if actions.shape != (self.batch_size,):
+            raise ValueError(f"expected {self.batch_size} actions, got shape {actions.shape}")
+        if actions.min() < 0 or actions.max() >= self._n_actions:
+            raise ValueError(f"action indices must lie in 0..{self._n_actions - 1}")
+        return actions
+
+
+class TableWorld(BoxWorld):
+    """A batch of hands stepping on one transition table, each with its own landmarks.
+
+    Implements ``haptics.world.World``.
+    """
+
+    def __init__(self, box: Box, table: TransitionTable, landmarks: Sequence[np.ndarray]):
+        has_joint = table.bent is not None
+        self._state_bits = np.concatenate(
+            ([table.bent[:, None]] if has_joint else []) + [table.contacts], axis=1
+        ).astype(np.float64)
+        super().__init__(box, landmarks, table, self._state_bits.shape[1])
+        p = box.n_locations
+        # bit[b, location] = index of that location's landmark bit for hand b, or -1.
+        self._bit = np.full((self.batch_size, p + 1), -1, dtype=np.int64)  # column p: "in the air"
+        for b, lm in enumerate(self._landmarks):
+            self._bit[b, lm] = np.arange(lm.size)
+        self._touched = np.where(table.touched < 0, p, table.touched)
+        self.state = np.full(self.batch_size, table.start, dtype=np.int64)
+
     def reset(
         self, start: Start, rngs: Sequence[np.random.Generator] | None = None, rows: np.ndarray | None = None
     ) -> None:
-        which = np.arange(self.batch_size) if rows is None else np.flatnonzero(rows)
-        if start == "rl":
-            self.state[which] = self.table.start
-        elif start == "random":
-            if rngs is None or len(rngs) != self.batch_size:
-                raise ValueError(f"a random start needs one generator per hand ({self.batch_size})")
-            self.state[which] = [rngs[b].integers(self.table.n_states) for b in which]
-        else:
-            raise ValueError(f"unknown start {start!r}; use 'random' or 'rl'")
+        which, ids = self._start_states(start, rngs, rows)
+        self.state[which] = ids
 
     def snapshot(self) -> dict[str, np.ndarray]:
         """The world's whole mutable state (for checkpoints)."""
@@ -113,11 +138,7 @@ class TableWorld:
         self.state = state.copy()
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:
-        actions = np.asarray(actions, dtype=np.int64)
-        if actions.shape != (self.batch_size,):
-            raise ValueError(f"expected {self.batch_size} actions, got shape {actions.shape}")
-        if actions.min() < 0 or actions.max() >= self._n_actions:
-            raise ValueError(f"action indices must lie in 0..{self._n_actions - 1}")
+        actions = self._checked(actions)
         active = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
         nxt = self.table.next[self.state, actions]
         allowed = active & (nxt != REFUSED)
@@ -146,9 +167,6 @@ class TableWorld:
 
     def locations(self) -> np.ndarray:
         return self.table.location[self.state].copy()
-
-    def goal(self) -> int:
-        return self.table.goal
 
 
 def reference_world(box: Box, hand: str, landmarks: Sequence[np.ndarray]) -> TableWorld:

@@ -83,10 +83,10 @@ def reach_figure(attempts, reward, baseline, baseline_reward, optimum: int, titl
     ax1.axhline(13.5, color="tab:orange", ls=":", lw=1, label="paper: baseline 13.5")
     ax1.set_ylabel(f"median attempts per epoch\n(rolling mean over {width} epochs)")
     ax1.set_ylim(0, 105)
-    ax1.legend(fontsize=8)
+    ax1.legend(fontsize=8, loc="center right")
     ax1.grid(alpha=0.3)
     tail = max(1, len(model_m) // 10)
-    inset = ax1.inset_axes([0.45, 0.35, 0.5, 0.3])
+    inset = ax1.inset_axes([0.25, 0.36, 0.38, 0.28])
     xs = np.arange(len(model_m) - tail, len(model_m)) + 1
     inset.plot(xs, _rolling(model_m, width)[0][-tail:], color="tab:blue")
     inset.plot(xs, _rolling(base_m, width)[0][-tail:], color="tab:orange")
