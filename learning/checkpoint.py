@@ -50,6 +50,8 @@ def save(state: ReachState, world, directory: Path, context: dict) -> None:
         "tried": state.tried,
         "history_attempts": state.history_attempts,
         "history_reward": state.history_reward,
+        "uniform_buffer": state.uniforms.buffer,
+        "uniform_position": state.uniforms.position,
     }
     for prefix, net in (("gen", state.generator.net), ("actor", state.actor), ("critic", state.critic)):
         arrays.update({f"{prefix}_{k}": v.numpy() for k, v in net.tensors().items()})
@@ -130,6 +132,9 @@ def load_into(state: ReachState, world, directory: Path) -> None:
         rng.bit_generator.state = st
     for rng, st in zip(state.rngs_rl, meta["rng_rl"], strict=True):
         rng.bit_generator.state = st
+    if "uniform_buffer" in arrays:  # draws already taken from rngs_rl but not yet used
+        state.uniforms.buffer[...] = arrays["uniform_buffer"]
+        state.uniforms.position[...] = arrays["uniform_position"]
     if meta["frozen"]:
         state.msom.learning = state.generator.learning = False
         build_frozen(state)

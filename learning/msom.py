@@ -139,39 +139,58 @@ class FrozenMSOM:
 
     Frozen, the map's pattern and winner depend only on the input x(t) and the previous
     winner (which fixes the merged context), so each (hand, previous winner, input) is worked
-    out once, by the map's own equations, and looked up after that. ``extra(patterns)`` may
-    add rows computed from new patterns (e.g. a frozen generator's output) to the cache.
+    out once, by the map's own equations, and looked up after that. ``extra(rows, patterns)``
+    gives one more float vector per new entry (e.g. a frozen generator's output), kept with it.
+    Entries live in growing arrays; patterns are kept in ``dtype`` (the consumers' precision).
     """
 
-    def __init__(self, msom: MergeSOM, extra=None):
+    def __init__(self, msom: MergeSOM, extra, extra_size: int, dtype=np.float32):
         self.msom = msom
         iota = msom.config.iota
         self._merged = (1.0 - iota) * msom.w + iota * msom.c  # [B, n^2, m]: context after each winner
-        self._cache: list[dict] = [{} for _ in range(msom.batch_size)]
+        self._index: list[dict] = [{} for _ in range(msom.batch_size)]
         self._extra = extra
+        self._dtype = dtype
+        self._patterns = np.zeros((1024, msom.pattern_size), dtype=dtype)
+        self._extras = np.zeros((1024, extra_size), dtype=dtype)
+        self._winners = np.zeros(1024, dtype=np.int64)
+        self._size = 0
+        m = msom.w.shape[2]
+        self._weights = (1 << np.arange(m, dtype=np.int64)) if m <= 55 else None
+        self._shift = 1 << m if m <= 55 else None
         self.previous = np.full(msom.batch_size, -1, dtype=np.int64)
         """Each hand's previous winner; -1 at the start of a sequence (context 0)."""
-        self._bits = None
 
     def reset(self, rows: np.ndarray) -> None:
         self.previous[rows] = -1
 
-    def _keys(self, x: np.ndarray) -> list[bytes]:
-        return [row.tobytes() for row in np.packbits(x.astype(bool), axis=1)]
+    def _keys(self, x: np.ndarray, previous: np.ndarray) -> list:
+        if self._weights is not None:  # an exact integer: previous winner and the input's bits
+            return ((previous + 1) * self._shift + (x > 0.5).astype(np.int64) @ self._weights).tolist()
+        bits = np.packbits(x > 0.5, axis=1)
+        return [(int(p), row.tobytes()) for p, row in zip(previous, bits, strict=True)]
+
+    def _grow(self, n: int) -> None:
+        while self._size + n > len(self._winners):
+            size = 2 * len(self._winners)
+            self._patterns = np.resize(self._patterns, (size, self._patterns.shape[1]))
+            self._extras = np.resize(self._extras, (size, self._extras.shape[1]))
+            self._winners = np.resize(self._winners, size)
 
     def step(self, x: np.ndarray, rows: np.ndarray):
         """Patterns, winners and extras of the hands in ``rows`` (bool ``[B]``) for inputs ``x``.
 
-        Returns ``(idx, patterns [R, n^2], winners [R], extras)`` for ``idx = flatnonzero(rows)``.
+        Returns ``(idx, patterns [R, n^2], winners [R], extras [R, e])``, ``idx = flatnonzero(rows)``.
         """
         idx = np.flatnonzero(rows)
-        keys = self._keys(x[idx])
-        found = [self._cache[b].get((int(self.previous[b]), k)) for b, k in zip(idx, keys, strict=True)]
-        missing = [i for i, f in enumerate(found) if f is None]
-        if missing:
+        keys = self._keys(x[idx], self.previous[idx])
+        slots = np.array([self._index[b].get(k, -1) for b, k in zip(idx.tolist(), keys, strict=True)], dtype=np.int64)
+        missing = np.flatnonzero(slots < 0)
+        if missing.size:
             b = idx[missing]
             som = self.msom
-            ctx = np.where((self.previous[b] >= 0)[:, None], self._merged[b, np.maximum(self.previous[b], 0)], 0.0)
+            prev = self.previous[b]
+            ctx = np.where((prev >= 0)[:, None], self._merged[b, np.maximum(prev, 0)], 0.0)
             z = som.config.zeta
             d = (1.0 - z) * ((x[b][:, None, :] - som.w[b]) ** 2).sum(-1) + z * ((ctx[:, None, :] - som.c[b]) ** 2).sum(
                 -1
@@ -179,12 +198,16 @@ class FrozenMSOM:
             winner = d.argmin(axis=1)
             a = np.exp(-som.config.nu * (d - d.min(axis=1, keepdims=True)))
             pattern = a / a.sum(axis=1, keepdims=True)
-            extras = self._extra(b, pattern) if self._extra else [None] * len(b)
-            for j, i in enumerate(missing):
-                entry = (pattern[j], int(winner[j]), extras[j])
-                self._cache[idx[i]][(int(self.previous[idx[i]]), keys[i])] = entry
-                found[i] = entry
-        patterns = np.stack([f[0] for f in found]) if found else np.zeros((0, self.msom.pattern_size))
-        winners = np.array([f[1] for f in found], dtype=np.int64)
+            self._grow(len(b))
+            new = np.arange(self._size, self._size + len(b))
+            self._patterns[new] = pattern
+            self._winners[new] = winner
+            self._extras[new] = self._extra(b, pattern)
+            self._size += len(b)
+            for j, i in enumerate(missing.tolist()):
+                # The same key twice in one call (two hands? no: keys are per hand) cannot clash.
+                self._index[int(idx[i])][keys[i]] = int(new[j])
+            slots[missing] = new
+        winners = self._winners[slots]
         self.previous[idx] = winners
-        return idx, patterns, winners, [f[2] for f in found]
+        return idx, self._patterns[slots], winners, self._extras[slots]

@@ -86,6 +86,28 @@ class ReachConfig:
         return (self.actor_lr or actor, self.critic_lr or critic)
 
 
+class Uniforms:
+    """Each hand's uniform draws, taken from its generator in blocks (the same numbers, in the
+    same order, as one ``random()`` call at a time; far fewer calls)."""
+
+    def __init__(self, rngs: Sequence[np.random.Generator], block: int = 1024):
+        self.rngs = list(rngs)
+        self.buffer = np.zeros((len(rngs), block))
+        self.position = np.full(len(rngs), block, dtype=np.int64)  # empty: the next draw refills
+
+    def draw(self, rows: np.ndarray) -> np.ndarray:
+        """One draw for each hand in ``rows`` (bool ``[B]``); 0 for the others."""
+        block = self.buffer.shape[1]
+        for b in np.flatnonzero(rows & (self.position >= block)).tolist():
+            self.buffer[b] = self.rngs[b].random(block)
+            self.position[b] = 0
+        out = np.zeros(len(self.rngs))
+        idx = np.flatnonzero(rows)
+        out[idx] = self.buffer[idx, self.position[idx]]
+        self.position[idx] += 1
+        return out
+
+
 @dataclasses.dataclass
 class ReachState:
     """Everything a run needs to go on: learners, per-hand counters, results so far."""
@@ -119,6 +141,8 @@ class ReachState:
     """Stage 2: ``[B, A]`` the frozen generator's output for each hand's current pattern."""
     start_g: np.ndarray | None = None
     """Stage 2: ``[B, A]`` its output for the pattern an epoch starts from."""
+    uniforms: Uniforms | None = None
+    """Stage 2: the draws that sample actions, from ``rngs_rl``."""
 
 
 def new_state(world: World, seeds: Sequence[int], config: ReachConfig) -> ReachState:
@@ -135,7 +159,7 @@ def new_state(world: World, seeds: Sequence[int], config: ReachConfig) -> ReachS
         actor=BatchedMLP((n, config.hidden, n_a), net_seeds, dtype=NET_DTYPE),
         critic=BatchedMLP((n, config.hidden, 1), [s + 1 for s in net_seeds], dtype=NET_DTYPE),
         rngs_explore=[r.actions for r in rng],
-        rngs_rl=[r.rl for r in rng],
+        rngs_rl=[r.rl for r in rng],  # the same generators as ``uniforms`` draws from
         pattern=msom.initial_pattern(),
         epoch=np.zeros(batch, dtype=np.int64),
         attempts=np.zeros(batch, dtype=np.int64),
@@ -143,6 +167,7 @@ def new_state(world: World, seeds: Sequence[int], config: ReachConfig) -> ReachS
         tried=np.zeros((batch, n_a), bool),
         history_attempts=np.zeros((batch, config.epochs), dtype=np.int32),
         history_reward=np.zeros((batch, config.epochs), dtype=np.int32),
+        uniforms=Uniforms([r.rl for r in rng]),
     )
 
 
@@ -215,16 +240,15 @@ def build_frozen(state: ReachState) -> None:
     gen32 = BatchedMLP(gen.sizes, [0] * gen.batch_size, dtype=NET_DTYPE)
     gen32.load({k: v.numpy() for k, v in gen.tensors().items()})
 
-    def generator_output(rows: np.ndarray, patterns: np.ndarray) -> list[np.ndarray]:
+    def generator_output(rows: np.ndarray, patterns: np.ndarray) -> np.ndarray:
         sub = BatchedMLP.__new__(BatchedMLP)
         sub.sizes, sub.dtype = gen32.sizes, gen32.dtype
         sub.w1, sub.b1, sub.w2, sub.b2 = gen32.w1[rows], gen32.b1[rows], gen32.w2[rows], gen32.b2[rows]
-        g = torch.sigmoid(sub.forward(torch.from_numpy(patterns).to(NET_DTYPE))[1]).numpy()
-        return list(g)
+        return torch.sigmoid(sub.forward(torch.from_numpy(patterns).to(NET_DTYPE))[1]).numpy()
 
-    state.cache = FrozenMSOM(state.msom, extra=generator_output)
+    state.cache = FrozenMSOM(state.msom, generator_output, gen.sizes[2], dtype=np.float32)
     rows = np.arange(state.msom.batch_size)
-    state.start_g = np.stack(generator_output(rows, state.msom.initial_pattern()))
+    state.start_g = generator_output(rows, state.msom.initial_pattern())
     state.g = state.start_g.copy()  # every hand is at an epoch start when stage 1 ends
     state.frozen = True
 
@@ -247,14 +271,13 @@ def stage2_step(state: ReachState, world: World, goal: int) -> None:
     s = torch.from_numpy(state.pattern.astype(np.float32))
     h_actor, z = state.actor.forward(s)
     probs = policy(z, torch.from_numpy(state.g), cfg.mode)
-    u = np.zeros(len(active))
-    u[active] = [state.rngs_rl[b].random() for b in np.flatnonzero(active)]
+    u = state.uniforms.draw(active)
     action = _sample(probs.numpy().astype(np.float64), u)
     percept = world.step(action, active=active)
     following, g_next = state.pattern.copy(), state.g.copy()
     if percept.allowed.any():
         idx, patterns, _, gs = state.cache.step(percept.x, percept.allowed)
-        following[idx], g_next[idx] = patterns, np.stack(gs)
+        following[idx], g_next[idx] = patterns, gs
     at_goal, r = _rewards(world, goal, active)
     h_critic, v = state.critic.forward(torch.stack([s, torch.from_numpy(following.astype(np.float32))], dim=1))
     v_now, v_next = v[:, 0, 0], v[:, 1, 0]
