@@ -221,3 +221,24 @@ def test_corrupt_checkpoints_are_refused_by_name(tmp_path):
 def test_bad_configs(bad):
     with pytest.raises(BadReachConfig):
         ReachConfig(**bad)
+
+
+def test_the_literal_reading_caps_every_action_below_a_quarter():
+    """softmax(softmax(z) * g) with g in [0, 1]: no action above e / (e + 9), whatever z and g."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from learning.reach import policy
+
+    @settings(max_examples=200, deadline=None)
+    @given(
+        st.lists(st.floats(-50, 50), min_size=10, max_size=10),
+        st.lists(st.floats(0, 1), min_size=10, max_size=10),
+    )
+    def check(z, g):
+        p = policy(torch.tensor([z], dtype=torch.float64), torch.tensor([g], dtype=torch.float64), "paper-literal")
+        assert float(p.max()) <= math.e / (math.e + 9) + 1e-9
+        logit = policy(torch.tensor([z], dtype=torch.float64), torch.tensor([g], dtype=torch.float64), "paper")
+        assert abs(float(logit.sum()) - 1.0) < 1e-9
+
+    check()
