@@ -3,7 +3,7 @@
 The bound is measured in the same run: the physics steps the world actually took per action,
 times the time of one raw ``mj_step`` on the same scene (the hand resting on the cube). The
 ratio says how much of the time is physics, not Python. Usage:
-    python scripts/bench_physics.py [--actions N] [--batch B] [--object cube]
+    python scripts/bench_physics.py [--actions N] [--batch 1 30] [--object cube]
 """
 
 from __future__ import annotations
@@ -35,27 +35,31 @@ def raw_step_seconds(hands: PhysicalHands, steps: int = 20_000) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--actions", type=int, default=3000, help="actions per hand")
-    parser.add_argument("--batch", type=int, default=1, help="hands stepped together")
+    parser.add_argument("--actions", type=int, default=9000, help="actions in all, per configuration")
+    parser.add_argument("--batch", type=int, nargs="+", default=[1, 30], help="hands stepped together")
     parser.add_argument("--object", default="cube")
     args = parser.parse_args()
-    box = parse_object(args.object)
+    for batch in args.batch:
+        bench(parse_object(args.object), batch, max(1, args.actions // batch))
+
+
+def bench(box, batch: int, actions: int) -> None:
     rules = ArticulatedRules(box)
-    hands = PhysicalHands(box, [()] * args.batch)
-    hands.place([rules.start()] * args.batch)
+    hands = PhysicalHands(box, [()] * batch)
+    hands.place([rules.start()] * batch)
     rng = np.random.default_rng(0)
     steps0 = hands.stats.physics_steps
     start = time.perf_counter()
-    for _ in range(args.actions):
-        hands.act(rng.integers(10, size=args.batch))
+    for _ in range(actions):
+        hands.act(rng.integers(10, size=batch))
     wall = time.perf_counter() - start
-    n = args.actions * args.batch
+    n = actions * batch
     steps_per_action = (hands.stats.physics_steps - steps0) / n
     t_step = raw_step_seconds(hands)
     bound = 1.0 / (steps_per_action * t_step)
     rate = n / wall
     s = hands.stats
-    print(f"physics {box.name}, {args.batch} hand(s) x {args.actions} uniformly random actions, one core")
+    print(f"physics {box.name}, {batch} hand(s) x {actions} uniformly random actions, one core")
     shares = f"allowed {s.allowed / s.actions:.2f}, blocked {s.blocked / s.actions:.2f}"
     print(f"  {shares}, lost contact {s.lost_contact / s.actions:.2f}, faults {s.faults}")
     print(f"  physics steps per action {steps_per_action:.1f}; raw mj_step {t_step * 1e6:.1f} us")
