@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import io
 import json
 import os
 from pathlib import Path
@@ -58,8 +59,6 @@ def save(state: ReachState, world, directory: Path, context: dict) -> None:
     if state.frozen:
         arrays.update({"previous": state.cache.previous, "g": state.g, "start_g": state.start_g})
     arrays.update({f"world_{k}": v for k, v in world.snapshot().items()})
-    import io
-
     buffer = io.BytesIO()
     np.savez(buffer, **arrays)
     blob = buffer.getvalue()
@@ -109,8 +108,6 @@ def load_into(state: ReachState, world, directory: Path) -> None:
         raise BadCheckpoint(f"{path}: the arrays do not match {META} (a half-written or mixed checkpoint)")
     if meta["seeds"] != state.seeds:
         raise BadCheckpoint(f"{directory}: a checkpoint of seeds {meta['seeds']}, not {state.seeds}")
-    import io
-
     try:
         with np.load(io.BytesIO(blob), allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}

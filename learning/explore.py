@@ -16,7 +16,7 @@ import numpy as np
 
 from haptics.world import NoActionAllowed, World
 from learning.generator import ActionGenerator, GeneratorConfig
-from learning.metrics import HitMap, Levels, chance, expected_geodesic, symmetry_ceiling, top_h_hit, window_mean
+from learning.metrics import HitMap, Levels, chance, expected_geodesic, symmetry_ceiling, top_h_hit
 from learning.msom import MergeSOM, MSOMConfig
 from learning.seeding import Streams, streams
 
@@ -226,8 +226,3 @@ def explore(
         held_out_trace=held,
         hit_map=hits.counts.copy(),
     )
-
-
-def p_max_curve(trace: PhaseTrace, window: int) -> np.ndarray:
-    """Sliding-window P_max at every step, ``[B, T]``."""
-    return window_mean(trace.hit, window)
