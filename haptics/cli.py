@@ -231,6 +231,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
     import signal
 
     from learning import checkpoint as ckpt
+    from learning import fused
     from learning.plots import reach_figure
     from learning.reach import BadReachConfig, ReachConfig, new_state, random_walk_with_memory, run
     from learning.report import reach_summary, reach_table
@@ -280,6 +281,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
     if args.resume is not None:
         ckpt.load_into(state, world, out)
     can_save = hasattr(world, "snapshot")
+    context["engine"] = "compiled" if fused.usable(world) else "torch"
     stopping = {"flag": False}
 
     def on_signal(signum, frame):

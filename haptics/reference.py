@@ -9,7 +9,7 @@ import numpy as np
 from haptics.box import Box
 from haptics.rules import rules_for
 from haptics.table import REFUSED, TransitionTable, compile_rules
-from haptics.world import Percept, Start, Surface
+from haptics.world import Automaton, Percept, Start, Surface
 
 
 def box_surface(box: Box, landmarks: Sequence[np.ndarray]) -> Surface:
@@ -167,6 +167,21 @@ class TableWorld(BoxWorld):
 
     def locations(self) -> np.ndarray:
         return self.table.location[self.state].copy()
+
+    def automaton(self) -> Automaton:
+        """This world as arrays, for learners that step hands in a fused loop (see ``Automaton``)."""
+        self.state = np.ascontiguousarray(self.state, dtype=np.int64)
+        as_int = lambda a: None if a is None else np.ascontiguousarray(a, dtype=np.int64)  # noqa: E731
+        return Automaton(
+            next=as_int(self.table.next),
+            slip=as_int(self.table.slip),
+            state_bits=np.ascontiguousarray(self._state_bits, dtype=np.float64),
+            touched=as_int(self._touched),
+            location=as_int(self.table.location),
+            bit=as_int(self._bit),
+            start=int(self.table.start),
+            state=self.state,
+        )
 
 
 def reference_world(box: Box, hand: str, landmarks: Sequence[np.ndarray]) -> TableWorld:

@@ -48,6 +48,36 @@ class Surface:
         return len(self.names)
 
 
+@dataclasses.dataclass(frozen=True)
+class Automaton:
+    """A world whose hands step on one transition table, as plain arrays.
+
+    Worlds that are tables (the reference rules, a physics-checked table) offer this through
+    an optional ``automaton()`` method, so that a learner may step its hands in a fused loop
+    of its own: an attempt of action ``a`` by a hand in state ``s`` goes to ``next[s, a]``
+    (refused where that is -1) and is felt as event ``slip[s, a]`` (``a`` itself when ``slip``
+    is None; -1: no event); the input x(t) after it is one-hot(event, A) ++
+    ``state_bits[s']`` ++ the landmark bits ``bit[b, touched[s', 0 or 1]]`` (-1: none).
+    """
+
+    next: np.ndarray
+    """``[S, A]`` int64 next state, -1 where refused."""
+    slip: np.ndarray | None
+    """``[S, A]`` int64 felt event, or None."""
+    state_bits: np.ndarray
+    """``[S, sb]`` float64 the state part of x(t)."""
+    touched: np.ndarray
+    """``[S, 2]`` int64 location under palm and finger; ``bit.shape[1] - 1`` in the air."""
+    location: np.ndarray
+    """``[S]`` int64 ground-truth location (for the reward)."""
+    bit: np.ndarray
+    """``[B, p + 1]`` int64 index of each location's landmark bit for each hand, -1 for none."""
+    start: int
+    """The RL start state."""
+    state: np.ndarray
+    """``[B]`` int64 the hands' current states: the world's own array, stepped in place."""
+
+
 class World(Protocol):
     """A batch of hands on an object."""
 

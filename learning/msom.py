@@ -161,6 +161,11 @@ class FrozenMSOM:
         self.previous = np.full(msom.batch_size, -1, dtype=np.int64)
         """Each hand's previous winner; -1 at the start of a sequence (context 0)."""
 
+    @property
+    def merged(self) -> np.ndarray:
+        """``[B, n^2, m]`` the merged context after each winner (eq. 3)."""
+        return self._merged
+
     def reset(self, rows: np.ndarray) -> None:
         self.previous[rows] = -1
 

@@ -17,6 +17,7 @@ import numpy as np
 import torch
 
 from haptics.world import World
+from learning import fused
 from learning.explore import Progress, sample_untried
 from learning.generator import ActionGenerator, GeneratorConfig
 from learning.mlp import BatchedMLP
@@ -95,12 +96,16 @@ class Uniforms:
         self.buffer = np.zeros((len(rngs), block))
         self.position = np.full(len(rngs), block, dtype=np.int64)  # empty: the next draw refills
 
+    def refill(self, b: int) -> None:
+        """Hand ``b``'s next block of draws."""
+        self.buffer[b] = self.rngs[b].random(self.buffer.shape[1])
+        self.position[b] = 0
+
     def draw(self, rows: np.ndarray) -> np.ndarray:
         """One draw for each hand in ``rows`` (bool ``[B]``); 0 for the others."""
         block = self.buffer.shape[1]
         for b in np.flatnonzero(rows & (self.position >= block)).tolist():
-            self.buffer[b] = self.rngs[b].random(block)
-            self.position[b] = 0
+            self.refill(b)
         out = np.zeros(len(self.rngs))
         idx = np.flatnonzero(rows)
         out[idx] = self.buffer[idx, self.position[idx]]
@@ -143,6 +148,8 @@ class ReachState:
     """Stage 2: ``[B, A]`` its output for the pattern an epoch starts from."""
     uniforms: Uniforms | None = None
     """Stage 2: the draws that sample actions, from ``rngs_rl``."""
+    generator32: BatchedMLP | None = None
+    """Stage 2: the frozen generator in the networks' precision."""
 
 
 def new_state(world: World, seeds: Sequence[int], config: ReachConfig) -> ReachState:
@@ -239,6 +246,7 @@ def build_frozen(state: ReachState) -> None:
     gen = state.generator.net
     gen32 = BatchedMLP(gen.sizes, [0] * gen.batch_size, dtype=NET_DTYPE)
     gen32.load({k: v.numpy() for k, v in gen.tensors().items()})
+    state.generator32 = gen32
 
     def generator_output(rows: np.ndarray, patterns: np.ndarray) -> np.ndarray:
         sub = BatchedMLP.__new__(BatchedMLP)
@@ -315,9 +323,14 @@ def run(
     progress: Progress | None = None,
     checkpoint: Callable[[ReachState], None] | None = None,
     stop: Callable[[], bool] | None = None,
+    compiled: bool | None = None,
 ) -> ReachResult:
     """Run ``state`` to the end; ``checkpoint(state)`` is offered a save after every step,
-    and ``stop()`` true ends the run early (the state is then mid-run, ready to save)."""
+    and ``stop()`` true ends the run early (the state is then mid-run, ready to save).
+
+    Stage 2 runs as the compiled loop of ``learning.fused`` where the world is a table and a
+    C compiler exists (``compiled=None``), or as the batched torch step (``compiled=False``).
+    """
     goal, cfg = world.goal(), state.config
     done_before = int(np.minimum(state.epoch, cfg.epochs).sum())
     while True:
@@ -328,6 +341,11 @@ def run(
                 freeze(state)
                 continue
         elif (state.epoch < cfg.epochs).any():
+            if compiled is not False and fused.usable(world):
+                fused.run_stage2(state, world, goal, progress=progress, checkpoint=checkpoint, stop=stop)
+                break
+            if compiled:
+                raise RuntimeError("the compiled stage-2 loop cannot run here (not a table world, or no compiler)")
             stage2_step(state, world, goal)
         else:
             break

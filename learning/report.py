@@ -173,6 +173,6 @@ def reach_table(summary: dict) -> str:
         f"  baseline  {f['baseline']:7.2f}   (random walk with memory; paper {paper['baseline']})",
         f"  optimum   {f['optimum']:7d}   (shortest legal sequence)",
         f"one-sided Mann-Whitney U (model < baseline) over epochs {lo + 1}-{hi}: p = {summary['mann_whitney_p']:.3g}",
-        f"wall time {summary['wall_s']:.1f} s",
+        f"wall time {summary['wall_s']:.1f} s" + (f" (stage 2: {cfg['engine']})" if "engine" in cfg else ""),
     ]
     return "\n".join(lines)

@@ -1,15 +1,17 @@
-"""Benchmark: stage-2 seed-steps per second of the batched fast path against the plain loop.
+"""Benchmark: stage-2 seed-steps per second of the fast paths against the plain loop.
 
-Both start from the same frozen state (stage 1 run once, for every seed) on the cube; the
-plain loop (``learning.reach.run_naive``: one seed at a time, torch modules and autograd) is
-the reference the tests hold the fast path to. Usage:
-    python scripts/bench_reach.py [--seeds 30] [--epochs 60] [--naive-seeds 2]
+All start from the same frozen state (stage 1 run once, for every seed) on the cube: the
+compiled loop (``learning.fused``, one C loop per hand, hands on all cores), the batched torch
+step (``learning.reach.stage2_step``, one thread) and the plain loop (``learning.reach.run_naive``:
+one seed at a time, torch modules and autograd), the reference the tests hold both to. Usage:
+    python scripts/bench_reach.py [--seeds 30] [--epochs 300] [--torch-epochs 60] [--naive-seeds 2]
 """
 
 from __future__ import annotations
 
 import argparse
 import copy
+import dataclasses
 import time
 
 import numpy as np
@@ -17,6 +19,7 @@ import torch
 
 from haptics.box import draw_landmarks, parse_object
 from haptics.reference import reference_world
+from learning import fused
 from learning.reach import ReachConfig, freeze, new_state, run, run_naive, stage1_step
 from learning.seeding import streams
 
@@ -24,7 +27,8 @@ from learning.seeding import streams
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=30)
-    parser.add_argument("--epochs", type=int, default=60, help="stage-2 epochs per seed")
+    parser.add_argument("--epochs", type=int, default=300, help="stage-2 epochs per seed, compiled loop")
+    parser.add_argument("--torch-epochs", type=int, default=60, help="stage-2 epochs per seed, torch step")
     parser.add_argument("--naive-seeds", type=int, default=2, help="seeds the slow plain loop runs")
     parser.add_argument("--mode", default="paper")
     args = parser.parse_args()
@@ -39,22 +43,42 @@ def main() -> None:
     while (state.epoch < config.representation_epochs).any():
         stage1_step(state, world, world.goal())
     freeze(state)
-    twin = copy.deepcopy(state)
+    fused.library()  # compile (or load) the kernel before the clock starts
+    frozen, frozen_world = copy.deepcopy(state), copy.deepcopy(world)
+
+    def rate(result, started, epochs=None):
+        done = result.attempts[:, 50 : None if epochs is None else 50 + epochs]
+        return done.sum() / (time.perf_counter() - started)
 
     start = time.perf_counter()
-    fast = run(state, world)
-    fast_rate = fast.attempts[:, 50:].sum() / (time.perf_counter() - start)
+    compiled = run(state, world, compiled=True)
+    compiled_rate = rate(compiled, start)
+
+    short = dataclasses.replace(config, epochs=50 + args.torch_epochs)
+    batched = copy.deepcopy(frozen)
+    batched.config = short
+    start = time.perf_counter()
+    torch_result = run(batched, copy.deepcopy(frozen_world), compiled=False)
+    torch_rate = rate(torch_result, start)
 
     k = args.naive_seeds
+    twin = copy.deepcopy(frozen)
+    twin.config = short
     twin.seeds, twin.epoch = twin.seeds[:k], twin.epoch[:k]
     start = time.perf_counter()
     naive = run_naive(twin, [reference_world(box, "articulated", [landmarks[b]]) for b in range(k)])
-    naive_rate = naive.attempts[:k, 50:].sum() / (time.perf_counter() - start)
-    same = np.array_equal(fast.attempts[:k], naive.attempts[:k])
-    print(f"reach stage 2 on the cube, {args.mode} mode, {args.epochs} epochs per seed, 1 thread")
-    print(f"  fast path, {args.seeds} seeds batched: {fast_rate:10.0f} seed-steps/s")
-    print(f"  plain autograd loop, {k} seeds:      {naive_rate:10.0f} seed-steps/s")
-    print(f"  ratio fast / plain: {fast_rate / naive_rate:.1f}x   (same trajectories: {same})")
+    naive_rate = rate(naive, start)
+    n = 50 + args.torch_epochs
+    same = np.array_equal(compiled.attempts[:k, :n], naive.attempts[:k, :n]) and np.array_equal(
+        torch_result.attempts[:k], naive.attempts[:k]
+    )
+    print(f"reach stage 2 on the cube, {args.mode} mode, {args.seeds} seeds")
+    print(f"  compiled loop, {fused.workers()} threads, {args.epochs} epochs: {compiled_rate:10.0f} seed-steps/s")
+    print(f"  batched torch step, 1 thread, {args.torch_epochs} epochs:  {torch_rate:10.0f} seed-steps/s")
+    print(f"  plain autograd loop, {k} seeds, {args.torch_epochs} epochs:   {naive_rate:10.0f} seed-steps/s")
+    ratios = f"compiled / plain: {compiled_rate / naive_rate:.1f}x   torch / plain: {torch_rate / naive_rate:.1f}x"
+    print(f"  ratio {ratios}")
+    print(f"  same trajectories over the first {args.torch_epochs} epochs: {same}")
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ from haptics.box import draw_landmarks, parse_object
 from haptics.reference import reference_world
 from haptics.world import Percept
 from learning import checkpoint as ckpt
+from learning import fused
 from learning.mlp import BatchedMLP
 from learning.reach import (
     BadReachConfig,
@@ -153,15 +154,54 @@ def test_frozen_weights_stay_frozen():
     assert not torch.equal(actor0, state.actor.w1)  # while the actor did learn
 
 
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "torch"])
 @pytest.mark.parametrize("mode", ["paper", "paper-literal", "improved"])
-def test_fast_path_equals_the_plain_autograd_loop(mode):
+def test_fast_paths_equal_the_plain_autograd_loop(mode, compiled):
     seeds = [0, 1]
     state, world = stage1(seeds, ReachConfig(epochs=16, representation_epochs=6, mode=mode, max_attempts=40))
     twin = copy.deepcopy(state)
-    fast = run(state, world)
+    fast = run(state, world, compiled=compiled)
     naive = run_naive(twin, [cube_world([s]) for s in seeds])
     np.testing.assert_array_equal(fast.attempts, naive.attempts)
     np.testing.assert_array_equal(fast.reward, naive.reward)
+
+
+def test_the_compiled_loop_equals_the_torch_step_weight_for_weight(monkeypatch):
+    """Many seeds, a run long enough to learn, and a cache too small for it (so that the
+    kernel's forgetful branch runs too): same epochs, same weights up to float rounding."""
+    monkeypatch.setattr(fused, "CACHE_ENTRIES", 16)
+    seeds = list(range(6))
+    state, world = stage1(seeds, ReachConfig(epochs=60, representation_epochs=5, mode="improved", max_attempts=60))
+    twin, twin_world = copy.deepcopy(state), copy.deepcopy(world)
+    compiled = run(state, world, compiled=True)
+    plain = run(twin, twin_world, compiled=False)
+    np.testing.assert_array_equal(compiled.attempts, plain.attempts)
+    np.testing.assert_array_equal(world.state, twin_world.state)
+    for net, other in ((state.actor, twin.actor), (state.critic, twin.critic)):
+        for name, t in net.tensors().items():
+            torch.testing.assert_close(t, other.tensors()[name], rtol=0, atol=1e-5, msg=name)
+    assert (compiled.attempts[:, 5:] < 60).any()  # the goal was reached: the run was not all caps
+
+
+def test_without_a_compiler_the_torch_step_runs_with_one_warning(tmp_path, monkeypatch):
+    monkeypatch.setenv(fused.CACHE_ENV, str(tmp_path))  # nothing built yet
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-compiler"))
+    monkeypatch.setattr(fused, "_library", None)
+    monkeypatch.setattr(fused, "_failure", None)
+    with pytest.warns(UserWarning, match="compiled stage-2 loop is unavailable"):
+        assert fused.library() is None
+    state, world = stage1([0], ReachConfig(epochs=4, representation_epochs=2, max_attempts=10))
+    assert not fused.usable(world)
+    result = run(state, world)  # the torch step, no second warning
+    assert (result.attempts[0] > 0).all()
+
+
+def test_the_compiled_loop_can_be_switched_off(monkeypatch):
+    state, world = stage1([0], ReachConfig(epochs=4, representation_epochs=2, max_attempts=10))
+    monkeypatch.setenv(fused.ENGINE_ENV, "torch")
+    assert not fused.usable(world)
+    with pytest.raises(RuntimeError, match="compiled stage-2 loop cannot run"):
+        run(state, world, compiled=True)
 
 
 def test_same_seed_same_run_alone_or_in_a_batch():
@@ -173,28 +213,32 @@ def test_same_seed_same_run_alone_or_in_a_batch():
     np.testing.assert_array_equal(batch.attempts, again.attempts)
 
 
-@pytest.mark.parametrize("stop_after", [40, 250])  # in stage 1, and in stage 2
-def test_resume_equals_uninterrupted(tmp_path, stop_after):
+@pytest.mark.parametrize(
+    ("stage", "compiled"), [(1, True), (2, False), (2, True)], ids=["stage1", "stage2-torch", "stage2-compiled"]
+)
+def test_resume_equals_uninterrupted(tmp_path, monkeypatch, stage, compiled):
+    monkeypatch.setattr(fused, "CHUNK_EPOCHS", 1)  # the compiled loop offers to stop after each epoch
     seeds, cfg = [0, 1], ReachConfig(epochs=12, representation_epochs=4, max_attempts=40)
     world = cube_world(seeds)
     world.reset("rl")
-    whole = run(new_state(world, seeds, cfg), world)
+    whole = run(new_state(world, seeds, cfg), world, compiled=compiled)
 
     world = cube_world(seeds)
     world.reset("rl")
     state = new_state(world, seeds, cfg)
     steps = [0]
 
-    def stop():
+    def stop():  # mid stage 1 after 40 attempts, or mid stage 2 once every hand is past epoch 7
         steps[0] += 1
-        return steps[0] >= stop_after
+        return steps[0] >= 40 if stage == 1 else state.frozen and state.epoch.min() >= 7
 
-    run(state, world, stop=stop)
+    run(state, world, stop=stop, compiled=compiled)
+    assert state.frozen == (stage == 2) and state.epoch.max() < cfg.epochs  # stopped part-way
     ckpt.save(state, world, tmp_path, {"note": "test"})
     world2 = cube_world(seeds)
     resumed_state = new_state(world2, seeds, ckpt.config_of(ckpt.read_meta(tmp_path)))
     ckpt.load_into(resumed_state, world2, tmp_path)
-    resumed = run(resumed_state, world2)
+    resumed = run(resumed_state, world2)  # the default engine: a torch-path checkpoint resumes compiled too
     np.testing.assert_array_equal(whole.attempts, resumed.attempts)
     np.testing.assert_array_equal(whole.reward, resumed.reward)
 

@@ -30,7 +30,11 @@ def script(name: str, *args: str) -> str:
     [
         ("bench_explore.py", ["--steps", "40", "--batch", "3"], "ratio batched / single"),
         ("bench_physics.py", ["--actions", "30", "--batch", "1", "3"], "ratio measured / bound"),
-        ("bench_reach.py", ["--seeds", "3", "--epochs", "2", "--naive-seeds", "1"], "same trajectories: True"),
+        (
+            "bench_reach.py",
+            ["--seeds", "3", "--epochs", "4", "--torch-epochs", "2", "--naive-seeds", "1"],
+            "epochs: True",
+        ),
         ("literal_ceiling.py", ["--epochs", "40"], "e / (e + 9) = 0.232"),
     ],
 )
