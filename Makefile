@@ -16,7 +16,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/haptics explore --object cube --hand articulated --world mujoco --steps 5000 --seeds 1 --out runs/explore-cube.json
+	$(BIN)/haptics explore --object cube --hand articulated --world mujoco --steps 5000 --seeds 1 --out runs/explore-cube.json --record runs/explore-cube.rrd
 
 test: $(STAMP) lint
 	$(BIN)/python -m pytest -q

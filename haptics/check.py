@@ -95,12 +95,21 @@ def check_pairs(box: Box, config: PhysicsConfig | None = None, progress=None) ->
 
 
 def check_walk(
-    box: Box, n: int, rng: np.random.Generator, config: PhysicsConfig | None = None, progress=None
+    box: Box,
+    n: int,
+    rng: np.random.Generator,
+    config: PhysicsConfig | None = None,
+    progress=None,
+    recorder=None,
 ) -> Agreement:
-    """A walk of ``n`` uniformly random actions from the RL start; the rules follow the physics."""
+    """A walk of ``n`` uniformly random actions from the RL start; the rules follow the physics.
+
+    ``recorder`` (a ``haptics.recording.Recorder``) records the walk, action by action."""
     table = compile_rules(ArticulatedRules(box))
     index = {st: i for i, st in enumerate(table.states)}
     hands = PhysicalHands(box, [tuple(range(box.n_locations))], config)
+    if recorder is not None:
+        recorder.attach_hands(hands, box, np.arange(box.n_locations))
     hands.place([table.states[table.start]])
     s = table.start
     result = Agreement()
@@ -109,6 +118,8 @@ def check_walk(
         (out,) = hands.act(np.array([a]))
         expected, got = _expected(table, s, a), _got(table, index, out)
         result.add(expected, got, s, table.actions.names[a])
+        if recorder is not None:
+            recorder.check_action(k, s, table.actions.names[a], expected, got)
         if got["state"] >= 0:
             s = got["state"]  # follow the physics, so one slip does not fail every later step
         else:
@@ -118,11 +129,14 @@ def check_walk(
     return result
 
 
-def check_physics(box: Box, walk: int, seed: int, config: PhysicsConfig | None = None, progress=None) -> dict:
+def check_physics(
+    box: Box, walk: int, seed: int, config: PhysicsConfig | None = None, progress=None, recorder=None
+) -> dict:
     started = time.perf_counter()
     pairs = check_pairs(box, config, progress)
     t_pairs = time.perf_counter() - started
-    walked = check_walk(box, walk, np.random.default_rng(seed), config, progress) if walk else Agreement()
+    rng = np.random.default_rng(seed)
+    walked = check_walk(box, walk, rng, config, progress, recorder) if walk else Agreement()
     return {
         "object": box.name,
         "pairs": pairs.as_dict(),

@@ -7,6 +7,7 @@ import contextlib
 import dataclasses
 import json
 import os
+import signal
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -91,6 +92,28 @@ def _progress(total: int, desc: str, enabled: bool) -> Iterator:
         bar.close()
 
 
+def _recorder(args: argparse.Namespace, command: str, properties: dict):
+    """The run's ``Recorder`` when ``--record`` is given (its path checked now, before the run)."""
+    if getattr(args, "record", None) is None:
+        return None
+    from haptics.recording import BadRecordingPath, Recorder
+
+    try:
+        return Recorder(args.record, command, properties)
+    except BadRecordingPath as e:
+        raise UsageError(str(e)) from e
+
+
+@contextlib.contextmanager
+def _recording(recorder) -> Iterator[None]:
+    """Close the recording whole however the run ends (Ctrl-C and SIGTERM included)."""
+    try:
+        yield
+    finally:
+        if recorder is not None:
+            recorder.close()
+
+
 def _write_json(path: Path, data: dict) -> None:
     """Write atomically: a reader never sees half a file, and an old file survives a failure."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -148,15 +171,6 @@ def cmd_explore(args: argparse.Namespace) -> int:
     seeds = list(range(args.seed, args.seed + args.seeds))
     made = []
     factory = _world_factory(box, args.hand, args.world, k)
-
-    def make_world(rngs: list[np.random.Generator]):
-        made.append(factory(rngs))
-        return made[-1]
-
-    started = time.perf_counter()
-    total = args.steps + args.heldout_steps
-    with _progress(total, f"explore {box.name} x{len(seeds)} seeds", not args.quiet) as tick:
-        result = explore(make_world, seeds, config, progress=tick)
     context = {
         "object": box.name,
         "locations": box.n_locations,
@@ -164,6 +178,21 @@ def cmd_explore(args: argparse.Namespace) -> int:
         "landmarks": k,
         "world": args.world,
     }
+    recorder = _recorder(args, "explore", {**context, "seeds": seeds, "config": dataclasses.asdict(config)})
+
+    def make_world(rngs: list[np.random.Generator]):
+        made.append(factory(rngs))
+        if recorder is not None:
+            recorder.attach(made[-1])
+            recorder.chance(1.0 / box.n_locations, float(made[-1].surface.geodesic.mean()))
+        return made[-1]
+
+    started = time.perf_counter()
+    total = args.steps + args.heldout_steps
+    with _recording(recorder), _progress(total, f"explore {box.name} x{len(seeds)} seeds", not args.quiet) as tick:
+        result = explore(make_world, seeds, config, progress=tick, observer=recorder)
+        if recorder is not None:
+            recorder.snapshot(result.hit_map[recorder.hand], args.steps + args.heldout_steps - 1)
     summary = explore_summary(result, context)
     summary["wall_s"] = time.perf_counter() - started
     stats = getattr(made[0], "stats", None)
@@ -176,6 +205,8 @@ def cmd_explore(args: argparse.Namespace) -> int:
     else:
         print(explore_table(summary))
         print(f"wall time {summary['wall_s']:.1f} s" + (f"; result written to {args.out}" if args.out else ""))
+        if recorder is not None:
+            print(f"recording written to {recorder.path} (open it with: rerun {recorder.path})")
     return 0
 
 
@@ -228,14 +259,8 @@ def _default_reach_dir(box: Box, args: argparse.Namespace, k: int) -> Path:
 
 
 def cmd_reach(args: argparse.Namespace) -> int:
-    import signal
-
     from learning import checkpoint as ckpt
-    from learning import fused
-    from learning.plots import reach_figure
-    from learning.reach import BadReachConfig, ReachConfig, new_state, random_walk_with_memory, run
-    from learning.report import reach_summary, reach_table
-    from learning.seeding import streams
+    from learning.reach import BadReachConfig, ReachConfig
 
     if args.resume is not None:
         meta = ckpt.read_meta(args.resume)
@@ -273,10 +298,27 @@ def cmd_reach(args: argparse.Namespace) -> int:
         (out / ".writable").unlink()
     except OSError as e:
         raise UsageError(f"cannot write to {out}: {e}") from e
+    recorder = _recorder(args, "reach", {**context, "config": dataclasses.asdict(config)})
+    with _recording(recorder):
+        return _run_reach(args, box, k, world_name, seeds, config, context, out, recorder)
+
+
+def _run_reach(args, box, k, world_name, seeds, config, context, out, recorder) -> int:
+    import signal
+
+    from learning import checkpoint as ckpt
+    from learning import fused
+    from learning.plots import reach_figure
+    from learning.reach import new_state, random_walk_with_memory, run
+    from learning.report import reach_summary, reach_table
+    from learning.seeding import streams
+
     started = time.perf_counter()
     make_world = _world_factory(box, "articulated", world_name, k)
     world = make_world([streams(s).landmarks for s in seeds])
     world.reset("rl")
+    if recorder is not None:
+        recorder.attach(world, motions=False)
     state = new_state(world, seeds, config)
     if args.resume is not None:
         ckpt.load_into(state, world, out)
@@ -318,6 +360,8 @@ def cmd_reach(args: argparse.Namespace) -> int:
     )
     optimum = len(compile_rules(rules_for("articulated", box)).shortest_to_goal())
     context = {**context, "baseline_world": walk_world, "config": dataclasses.asdict(config)}
+    if recorder is not None:
+        recorder.reach_curves(result.attempts, result.reward, base_attempts, base_reward, optimum)
     summary = reach_summary(result.attempts, result.reward, base_attempts, optimum, context)
     summary["wall_s"] = time.perf_counter() - started
     stages = np.where(np.arange(config.epochs) < config.representation_epochs, 1, 2)
@@ -350,6 +394,8 @@ def cmd_reach(args: argparse.Namespace) -> int:
     else:
         print(reach_table(summary))
         print(f"outputs in {out}: summary.json, epochs.csv.gz, reach.png")
+        if recorder is not None:
+            print(f"recording written to {recorder.path} (open it with: rerun {recorder.path})")
     return 0
 
 
@@ -365,8 +411,9 @@ def cmd_check_physics(args: argparse.Namespace) -> int:
 
     box = _physical_box(args)
     pairs = len(compile_rules(rules_for("articulated", box)).states) * 10
-    with _progress(pairs + args.walk, f"check-physics {box.name}", not args.quiet) as tick:
-        report = check_physics(box, args.walk, args.seed, progress=tick)
+    recorder = _recorder(args, "check-physics", {"object": box.name, "walk": args.walk, "seed": args.seed})
+    with _recording(recorder), _progress(pairs + args.walk, f"check-physics {box.name}", not args.quiet) as tick:
+        report = check_physics(box, args.walk, args.seed, progress=tick, recorder=recorder)
     if args.json:
         print(json.dumps(report))
         return 0
@@ -411,6 +458,18 @@ def cmd_compile(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_plot(args: argparse.Namespace) -> int:
+    from haptics.recording import BadRecordingPath, plot_recording
+
+    out = args.out or args.recording.with_suffix(".png")
+    try:
+        written = plot_recording(args.recording, out)
+    except BadRecordingPath as e:
+        raise UsageError(str(e)) from e
+    print(f"summary of {args.recording} written to {written}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="haptics", description="Haptic exploration of objects by a palm/finger hand.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -418,6 +477,9 @@ def build_parser() -> argparse.ArgumentParser:
     def common(p: argparse.ArgumentParser) -> None:
         p.add_argument("--object", default="cube", help="cube, cuboid or XxYxZ (unit cells); default cube")
         p.add_argument("--hand", default="articulated", choices=sorted(HANDS), help="default articulated")
+
+    def record(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--record", type=Path, metavar="PATH.rrd", help="write a rerun recording of the run")
 
     def outputs(p: argparse.ArgumentParser, progress: bool = True) -> None:
         p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -435,6 +497,7 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--heldout-steps", type=_non_negative, default=1_000, help="held-out steps (default 1000)")
     ex.add_argument("--nu", type=float, default=10.0, help="MSOM activity sharpness nu (default 10)")
     ex.add_argument("--out", type=Path, help="also write the JSON result to this file")
+    record(ex)
     outputs(ex)
     ex.set_defaults(run=cmd_explore)
 
@@ -455,6 +518,7 @@ def build_parser() -> argparse.ArgumentParser:
     re.add_argument("--out", type=Path, help="output folder (default runs/reach/...)")
     re.add_argument("--resume", type=Path, help="continue the interrupted run in this folder")
     re.add_argument("--checkpoint-every", type=float, default=120.0, help="seconds between checkpoints")
+    record(re)
     outputs(re)
     re.set_defaults(run=cmd_reach)
 
@@ -462,6 +526,7 @@ def build_parser() -> argparse.ArgumentParser:
     common(ck)
     ck.add_argument("--walk", type=_non_negative, default=2_000, help="random-walk actions (default 2000)")
     ck.add_argument("--seed", type=_non_negative, default=0, help="seed of the walk (default 0)")
+    record(ck)
     outputs(ck)
     ck.set_defaults(run=cmd_check_physics)
 
@@ -472,6 +537,10 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--out", type=Path, help="table file (default: the cache that --world table reads)")
     outputs(co)
     co.set_defaults(run=cmd_compile)
+    pl = sub.add_parser("plot", help="a PNG summary of a recording (hit map, unit-location map, curves)")
+    pl.add_argument("recording", type=Path, metavar="PATH.rrd", help="a recording made with --record")
+    pl.add_argument("--out", type=Path, help="the PNG (default: PATH.png)")
+    pl.set_defaults(run=cmd_plot)
     return parser
 
 
@@ -480,12 +549,17 @@ THREADS_ENV = "HAPTICS_THREADS"
 threads cost more than they give (measured: 2000 steps x 3 seeds, 4.2 s on 1 thread, 5.6 s on 2)."""
 
 
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     import torch
 
     torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
+    signal.signal(signal.SIGTERM, _terminate)  # ends a run as Ctrl-C does: files are closed whole
     try:
         return args.run(args)
     except (UsageError, BadTable, BadScene, HandTooLarge, BadCheckpoint) as e:

@@ -21,7 +21,7 @@ from haptics.box import Box
 from haptics.motion import MotionConfig, Pose, compose, measured_state, nominal_pose, trajectories
 from haptics.rules import HandState
 from haptics.scene import HAND_PREFIX, SceneConfig, build_model
-from haptics.slip import NONE, SlipConfig, classify, integrate
+from haptics.slip import NONE, SlipConfig, SlipFeatures, classify, integrate
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT
@@ -84,6 +84,25 @@ class PhysicsStats:
     lost_contact: int = 0
     faults: int = 0
     physics_steps: int = 0
+
+
+@dataclasses.dataclass(frozen=True)
+class Frame:
+    """One motion of the traced hand (``PhysicalHands.traced``), kept for observers."""
+
+    action: int
+    reason: str
+    """``moved``, ``blocked``, ``lost_contact`` or ``fault``."""
+    slip: int
+    """The slip event it was felt as (``NONE`` when refused)."""
+    features: SlipFeatures | None
+    """What the slip discretiser integrated (None when refused)."""
+    states: np.ndarray
+    """``[k, nstate]`` states along the motion, every ``frame_every`` physics steps, the last included."""
+    final: np.ndarray
+    """The state the hand is in afterwards (the start again when refused)."""
+    duration: float
+    """Simulated seconds of the motion."""
 
 
 def _slices(model: mujoco.MjModel) -> dict[str, slice]:
@@ -159,6 +178,13 @@ class PhysicalHands:
         self.contacts = np.zeros((len(self.models), 2), dtype=np.int64)
         self._last: list[Outcome | None] = [None] * len(self.models)
         self.stats = PhysicsStats()
+        self.traced: int | None = None
+        """A hand whose motions are kept in ``frames`` (for recordings); None keeps nothing."""
+        self.frame_every = 20
+        """Physics steps between the states a ``Frame`` keeps."""
+        self.frames: list[Frame] = []
+        """The traced hand's motions since an observer last emptied the list."""
+        self._scratch: dict[int, mujoco.MjData] = {}
 
     @property
     def batch_size(self) -> int:
@@ -280,6 +306,7 @@ class PhysicalHands:
             blocked[go] = self._tracking_error(sensors2, targets[go, n1:], hinge0[go])
         warned = warned1 or warned2
         mc, s = self.config.motion, self._s
+        features_of: dict[int, SlipFeatures] = {}
         for i, b in enumerate(rows):
             self.stats.actions += 1
             fault = not (np.isfinite(final[i]).all() and np.isfinite(sensors[i, :n1]).all())
@@ -318,12 +345,109 @@ class PhysicalHands:
                 palm_counted=bool(self.contacts[b, 0] or contacts[0]),
                 finger_counted=bool(self.contacts[b, 1] or contacts[1]),
             )
+            features_of[int(b)] = features
             obs = self._observe(b, contacts=contacts)
             self._last[b] = obs
             self.contacts[b] = contacts
             self.stats.allowed += 1
             out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=classify(features, self.config.slip))
+        if self.traced is not None and active[self.traced]:
+            i = int(np.flatnonzero(rows == self.traced)[0])
+            path = states1[i]
+            if i in go:
+                path = np.concatenate([path, states2[int(np.flatnonzero(go == i)[0])]])
+            b, done = self.traced, out[self.traced]
+            self.frames.append(
+                Frame(
+                    action=int(acts[i]),
+                    reason=done.reason,
+                    slip=int(done.slip),
+                    features=features_of.get(b),
+                    states=np.concatenate([path[:: self.frame_every], path[-1:]]),
+                    final=self.state[b].copy(),
+                    duration=len(path) * self.config.scene.timestep,
+                )
+            )
         return out
+
+    # -- for observers ---------------------------------------------------------------------
+
+    def _scratch_data(self, b: int) -> mujoco.MjData:
+        m = self.models[b]
+        if id(m) not in self._scratch:
+            self._scratch[id(m)] = mujoco.MjData(m)
+        return self._scratch[id(m)]
+
+    @property
+    def pad_half_sizes(self) -> np.ndarray:
+        """``[2, 3]`` half sizes of the palm and finger pads (box geoms)."""
+        m = self.models[0]
+        return np.stack([m.geom_size[self._palm_geom], m.geom_size[self._finger_geom]]).copy()
+
+    def pad_poses(self, b: int, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World positions ``[k, 2, 3]`` and quaternions ``[k, 2, 4]`` (MuJoCo's w, x, y, z) of
+        hand ``b``'s palm and finger pads in each of ``states``."""
+        m, d = self.models[b], self._scratch_data(b)
+        pos = np.zeros((len(states), 2, 3))
+        quat = np.zeros((len(states), 2, 4))
+        for k, st in enumerate(states):
+            mujoco.mj_setState(m, d, st, STATE)
+            mujoco.mj_kinematics(m, d)
+            for j, g in enumerate(self._pads):
+                pos[k, j] = d.geom_xpos[g]
+                mujoco.mju_mat2Quat(quat[k, j], d.geom_xmat[g])
+        return pos, quat
+
+    def nominal_pad_poses(self, b: int, state: HandState) -> tuple[np.ndarray, np.ndarray]:
+        """Pad poses ``[2, 3]``, ``[2, 4]`` of hand ``b`` placed at the nominal pose of ``state``
+        (no physics: where a world without it draws the hand)."""
+        m, d = self.models[b], self._scratch_data(b)
+        pose = nominal_pose(state, self.cell, self.pad_half)
+        mujoco.mj_resetData(m, d)
+        d.qpos[self._root : self._root + 3] = pose.pos
+        d.qpos[self._root + 3 : self._root + 7] = pose.quat()
+        d.qpos[self._bend] = pose.hinge
+        mujoco.mj_kinematics(m, d)
+        quat = np.zeros((2, 4))
+        for j, g in enumerate(self._pads):
+            mujoco.mju_mat2Quat(quat[j], d.geom_xmat[g])
+        return d.geom_xpos[self._pads].copy(), quat
+
+    def contact_forces(self, b: int, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points ``[c, 3]`` and forces on the hand ``[c, 3]`` (world frame, N) of hand ``b``'s pad
+        contacts with the object in ``state``, the servos holding its current pose."""
+        m, d = self.models[b], self._scratch_data(b)
+        mujoco.mj_setState(m, d, state, STATE)
+        self._hold(d, self.poses[b])
+        mujoco.mj_forward(m, d)
+        con = d.contact
+        g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
+        palm, finger = self._pads
+        pad1, pad2 = (g1 == palm) | (g1 == finger), (g2 == palm) | (g2 == finger)
+        # a pad against the object or a patch, in the solver (sensed-only patch contacts carry no force)
+        rows = np.flatnonzero((pad1 != pad2) & (np.asarray(con.efc_address) >= 0))
+        forces = np.zeros((len(rows), 3))
+        f6 = np.zeros(6)
+        frames = np.asarray(con.frame).reshape(-1, 3, 3)
+        for k, i in enumerate(rows.tolist()):
+            mujoco.mj_contactForce(m, d, i, f6)
+            forces[k] = frames[i].T @ f6[:3]  # on geom2, from geom1
+        forces[pad1[rows]] *= -1.0  # the force on the pad
+        return np.asarray(con.pos)[rows].copy(), forces
+
+    def object_mesh(self, b: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """The object's mesh as MuJoCo collides it: world vertices ``[v, 3]`` and faces ``[f, 3]``
+        (MuJoCo re-centres a mesh's vertices and moves the geom to compensate)."""
+        m, d = self.models[b], self._scratch_data(b)
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_kinematics(m, d)
+        g = self._object_geom
+        mesh = int(m.geom_dataid[g])
+        v0, nv = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+        f0, nf = int(m.mesh_faceadr[mesh]), int(m.mesh_facenum[mesh])
+        local = m.mesh_vert[v0 : v0 + nv].astype(np.float64)
+        world = local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+        return world, m.mesh_face[f0 : f0 + nf].astype(np.int64).copy()
 
     def _refused(self, b: int, reason: str) -> Outcome:
         """The hand stays where it was (its state is restored), and so does what it feels."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
+from typing import Protocol
 
 import numpy as np
 
@@ -22,6 +23,36 @@ from learning.seeding import Streams, streams
 
 Progress = Callable[[int], None]
 """Called with the number of steps just completed (for a progress bar)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class StepView:
+    """What an observer (a recording) sees of one exploration step, after it was scored."""
+
+    phase: str
+    """``online`` or ``held-out``."""
+    step: int
+    """Steps since the run began (held-out steps count on from the online ones)."""
+    x: np.ndarray
+    """``[B, m]`` the executed action's input vector."""
+    pattern: np.ndarray
+    """``[B, n^2]`` MSOM activity."""
+    winner: np.ndarray
+    location: np.ndarray
+    """``[B]`` ground-truth location (read from the world for the metrics)."""
+    hit: np.ndarray
+    """``[B]`` this step's P_max score."""
+    d_geodesic: np.ndarray
+    tries: np.ndarray
+    """``[B]`` attempts this step took (refused ones included)."""
+    hit_map: HitMap
+    """The hit map after this step (read it, do not change it)."""
+
+
+class Observer(Protocol):
+    """Watches a run without steering it (e.g. ``haptics.recording.Recorder``)."""
+
+    def explore_step(self, view: StepView) -> None: ...
 
 
 class BadConfig(ValueError):
@@ -123,6 +154,9 @@ def _run_phase(
     rngs: Sequence[np.random.Generator],
     h: int,
     progress: Progress | None,
+    observer: Observer | None = None,
+    phase: str = "online",
+    first_step: int = 0,
 ) -> PhaseTrace:
     batch, n_actions = world.batch_size, len(world.action_names)
     geodesic = world.surface.geodesic
@@ -161,6 +195,21 @@ def _run_phase(
         trace.location[:, t] = location
         trace.winner[:, t] = winner
         hits.add(winner, location)
+        if observer is not None:
+            observer.explore_step(
+                StepView(
+                    phase=phase,
+                    step=first_step + t,
+                    x=x,
+                    pattern=pattern,
+                    winner=winner,
+                    location=location,
+                    hit=trace.hit[:, t],
+                    d_geodesic=trace.d_geodesic[:, t],
+                    tries=trace.tries[:, t],
+                    hit_map=hits,
+                )
+            )
         if progress is not None and ((t + 1) % every == 0 or t + 1 == steps):
             progress((t + 1) % every or every)
     return trace
@@ -192,8 +241,11 @@ def explore(
     seeds: Sequence[int],
     config: ExploreConfig,
     progress: Progress | None = None,
+    observer: Observer | None = None,
 ) -> ExploreResult:
-    """Explore with one hand per seed; ``make_world`` is given each seed's landmark stream."""
+    """Explore with one hand per seed; ``make_world`` is given each seed's landmark stream.
+
+    ``observer.explore_step`` sees every step once it is scored (it cannot change the run)."""
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise BadConfig("need at least one seed")
@@ -209,13 +261,18 @@ def explore(
     surface, h = world.surface, config.top_h
 
     world.reset("random", [r.start for r in rng])
-    online = _run_phase(world, msom, generator, hits, config.steps, [r.actions for r in rng], h, progress)
+    online = _run_phase(
+        world, msom, generator, hits, config.steps, [r.actions for r in rng], h, progress, observer, "online"
+    )
     held = None
     if config.heldout_steps:
         msom.learning = generator.learning = False
         hits.frozen = True
         world.reset("random", [r.heldout for r in rng])
-        held = _run_phase(world, msom, generator, hits, config.heldout_steps, [r.heldout for r in rng], h, progress)
+        rngs = [r.heldout for r in rng]
+        held = _run_phase(
+            world, msom, generator, hits, config.heldout_steps, rngs, h, progress, observer, "held-out", config.steps
+        )
     return ExploreResult(
         seeds=seeds,
         config=config,

@@ -36,6 +36,7 @@ def script(name: str, *args: str) -> str:
             "epochs: True",
         ),
         ("literal_ceiling.py", ["--epochs", "40"], "e / (e + 9) = 0.232"),
+        ("bench_record.py", ["--steps", "20", "--repeats", "1"], "ratio recorded / unrecorded"),
     ],
 )
 def test_benchmarks_and_studies_run(name, args, needle):
