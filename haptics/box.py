@@ -86,10 +86,14 @@ class Location:
     """Cell index along the face's second tangent axis."""
     centre: Vec
     """Centre of the square in doubled coordinates."""
+    w: int | None = None
+    """For objects with several planes per face direction (polycubes): the plane, in cells."""
 
     @property
     def name(self) -> str:
-        return f"({self.face}, {self.u}, {self.v})"
+        if self.w is None:
+            return f"({self.face}, {self.u}, {self.v})"
+        return f"({self.face}@{self.w}, {self.u}, {self.v})"
 
 
 class Box:
@@ -138,6 +142,30 @@ class Box:
     def location_at(self, point: Vec) -> int | None:
         """The id of the square centred at ``point`` (doubled), or None."""
         return self._by_centre.get(point)
+
+    def solid(self, cell: Vec) -> bool:
+        """Whether unit cell ``cell`` (integer cell indices) belongs to the object."""
+        return all(0 <= cell[i] < self.size[i] for i in range(3))
+
+    def inside(self, point: Vec) -> bool:
+        """Whether ``point`` (doubled) lies in the object's interior or on a face between two of
+        its cells: no hand segment can be centred there. Surface squares and air are not."""
+        ranges = [[(c - 1) // 2] if c % 2 else [c // 2 - 1, c // 2] for c in point]
+        return all(self.solid((i, j, k)) for i in ranges[0] for j in ranges[1] for k in ranges[2])
+
+    @property
+    def start_centre(self) -> Vec:
+        """The RL start square: on +z, at the smallest x, then y (then the highest)."""
+        top = [loc for loc in self.locations if loc.face == "+z"]
+        best = min(top, key=lambda loc: (loc.centre[0], loc.centre[1], -loc.centre[2]))
+        return best.centre
+
+    @property
+    def goal_centre(self) -> Vec:
+        """The RL goal square: on -z, at the largest x, then y (then the lowest)."""
+        bottom = [loc for loc in self.locations if loc.face == "-z"]
+        best = max(bottom, key=lambda loc: (loc.centre[0], loc.centre[1], -loc.centre[2]))
+        return best.centre
 
     def neighbours(self, location: int) -> list[int]:
         """Edge-adjacent squares: on the same face, and across each edge of the face."""
@@ -204,15 +232,127 @@ class Box:
         return labels
 
 
-def parse_object(spec: str) -> Box:
-    """A box from ``"cube"``, ``"cuboid"`` or ``"XxYxZ"`` (positive integers)."""
+class Polycube(Box):
+    """An object made of unit cells glued face to face (an L, a T, stairs, an open box...).
+
+    Its locations are the cell faces not shared with another cell; squares meet flat, over
+    convex edges and at concave edges. ``cells`` are integer cell indices, shifted so that the
+    smallest index on each axis is 0; the object must be connected through faces.
+    """
+
+    def __init__(self, cells, name: str | None = None):
+        cells = {tuple(int(c) for c in cell) for cell in cells}
+        if not cells or any(len(c) != 3 for c in cells):
+            raise BadObject("a polycube needs at least one cell of three integer indices")
+        low = np.min(np.array(sorted(cells)), axis=0)
+        self.cells: frozenset[Vec] = frozenset(
+            (int(c[0] - low[0]), int(c[1] - low[1]), int(c[2] - low[2])) for c in cells
+        )
+        if not _face_connected(self.cells):
+            raise BadObject("the cells are not connected face to face: they make more than one object")
+        top = np.max(np.array(sorted(self.cells)), axis=0) + 1
+        self.size = (int(top[0]), int(top[1]), int(top[2]))
+        self.doubled = (2 * self.size[0], 2 * self.size[1], 2 * self.size[2])
+        self._name = name
+        locations = []
+        for face in FACES:
+            axis, sign = "xyz".index(face[1]), 1 if face[0] == "+" else -1
+            a, b = [i for i in range(3) if i != axis]
+            exposed = []
+            for cell in self.cells:
+                beyond = list(cell)
+                beyond[axis] += sign
+                if tuple(beyond) in self.cells:
+                    continue
+                plane = cell[axis] + (1 if sign > 0 else 0)
+                exposed.append((plane, cell[a], cell[b]))
+            for plane, u, v in sorted(exposed, key=lambda e: (e[1], e[2], e[0])):
+                c = [0, 0, 0]
+                c[axis], c[a], c[b] = 2 * plane, 2 * u + 1, 2 * v + 1
+                locations.append(Location(len(locations), face, u, v, (c[0], c[1], c[2]), w=plane))
+        self.locations = tuple(locations)
+        self._by_centre = {loc.centre: loc.id for loc in self.locations}
+
+    def __repr__(self) -> str:
+        return f"Polycube({self.name}, {len(self.cells)} cells)"
+
+    @property
+    def name(self) -> str:
+        return self._name or f"polycube-{len(self.cells)}"
+
+    @property
+    def is_box(self) -> bool:
+        return len(self.cells) == self.size[0] * self.size[1] * self.size[2]
+
+    def solid(self, cell: Vec) -> bool:
+        return cell in self.cells
+
+    def on_face(self, normal: Vec, point: Vec) -> bool:
+        loc = self._by_centre.get(point)
+        return loc is not None and self.locations[loc].face == face_name(normal)
+
+    def neighbours(self, location: int) -> list[int]:
+        """The four edge-adjacent squares: up a concave edge, on across the plane, or down
+        over a convex edge, whichever the surface does at each edge."""
+        loc = self.locations[location]
+        n = face_normal(loc.face)
+        normal_axis = "xyz".index(loc.face[1])
+        out = []
+        for axis, sign in itertools.product(range(3), (1, -1)):
+            if axis == normal_axis:
+                continue
+            d = unit(axis, sign)
+            for point, normal in (
+                (add(add(loc.centre, d), n), neg(d)),
+                (add(loc.centre, d, 2), n),
+                (add(add(loc.centre, d), neg(n)), d),
+            ):
+                if self.on_face(normal, point):
+                    out.append(self._by_centre[point])
+                    break
+        return sorted(out)
+
+    def rotations(self) -> list[np.ndarray]:
+        """The proper rotations (about the bounding box's centre) that map the cells onto themselves."""
+        centre = np.array(self.size)  # the bounding box's centre, doubled
+        doubled = 2 * np.array(sorted(self.cells)) + 1  # cell centres, doubled
+        out = []
+        for m in Box(self.size).rotations():
+            image = (doubled - centre) @ m.T + centre
+            if {(int(c[0]), int(c[1]), int(c[2])) for c in (image - 1) // 2} == self.cells:
+                out.append(m)
+        return out
+
+
+def _face_connected(cells: frozenset) -> bool:
+    todo, seen = [next(iter(cells))], set()
+    while todo:
+        c = todo.pop()
+        if c in seen:
+            continue
+        seen.add(c)
+        for axis, sign in itertools.product(range(3), (1, -1)):
+            n = list(c)
+            n[axis] += sign
+            if tuple(n) in cells and tuple(n) not in seen:
+                todo.append(tuple(n))
+    return len(seen) == len(cells)
+
+
+def parse_object(spec: str, scale: float | None = None, units: str | None = None) -> Box:
+    """A box from ``"cube"``, ``"cuboid"`` or ``"XxYxZ"`` (positive integers), or the object
+    of a mesh file (``haptics.mesh.load_object``; ``scale`` and ``units`` apply to meshes)."""
     key = spec.strip().lower()
     if key in NAMED_OBJECTS:
         return Box(NAMED_OBJECTS[key])
     match = _SIZE_PATTERN.match(key)
     if not match:
+        from haptics.mesh import is_mesh_path, load_object
+
+        if is_mesh_path(spec):
+            return load_object(spec, scale, units)
         names = ", ".join(NAMED_OBJECTS)
-        raise BadObject(f"unknown object {spec!r}: give one of {names} or a size like 3x2x1")
+        raise BadObject(f"unknown object {spec!r}: give one of {names}, a size like 3x2x1 or a mesh file")
     return Box(tuple(int(g) for g in match.groups()))
 
 

@@ -65,9 +65,9 @@ def _landmark_count(text: str) -> int | str:
     return "all" if text.strip().lower() == "all" else _non_negative(text)
 
 
-def _box(spec: str) -> Box:
+def _box(spec: str, scale: float | None = None, units: str | None = None) -> Box:
     try:
-        return parse_object(spec)
+        return parse_object(spec, scale=scale, units=units)
     except BadObject as e:
         raise UsageError(str(e)) from e
 
@@ -154,7 +154,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
     from learning.msom import MSOMConfig
     from learning.report import explore_summary, explore_table
 
-    box = _box(args.object)
+    box = _box(args.object, args.scale, args.units)
     k = _resolve_landmarks(box, args.landmarks)
     _check_world(args.world, args.hand)
     if args.out is not None and args.out.is_dir():
@@ -235,7 +235,7 @@ def graph_summary(box: Box, hand: str) -> dict:
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
-    box = _box(args.object)
+    box = _box(args.object, args.scale, args.units)
     graph = graph_summary(box, args.hand)
     if args.json:
         print(json.dumps(graph))
@@ -267,10 +267,10 @@ def cmd_reach(args: argparse.Namespace) -> int:
         context, config, out = meta["context"], ckpt.config_of(meta), args.resume
         if context.get("complete"):
             raise UsageError(f"{out}: that run has finished; its results are in {out / 'summary.json'}")
-        box = _box(context["object_spec"])
+        box = _box(context["object_spec"], context.get("object_scale"), context.get("object_units"))
         k, world_name, seeds = context["landmarks"], context["world"], meta["seeds"]
     else:
-        box = _box(args.object)
+        box = _box(args.object, args.scale, args.units)
         k = _resolve_landmarks(box, args.landmarks)
         world_name, seeds = args.world, list(range(args.seed, args.seed + args.seeds))
         try:
@@ -283,6 +283,8 @@ def cmd_reach(args: argparse.Namespace) -> int:
         context = {
             "object": box.name,
             "object_spec": args.object,
+            "object_scale": args.scale,
+            "object_units": args.units,
             "hand": "articulated",
             "world": world_name,
             "landmarks": k,
@@ -400,7 +402,7 @@ def _run_reach(args, box, k, world_name, seeds, config, context, out, recorder) 
 
 
 def _physical_box(args: argparse.Namespace) -> Box:
-    box = _box(args.object)
+    box = _box(args.object, args.scale, args.units)
     if args.hand not in PHYSICAL_HANDS:
         raise UsageError(f"the physical hand is the {' or '.join(PHYSICAL_HANDS)} one, not {args.hand!r}")
     return box
@@ -470,13 +472,41 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+OBJECT_HELP = "cube, cuboid, XxYxZ (unit cells) or a mesh file (STL, OBJ, PLY, GLB); default cube"
+
+
+def cmd_mesh_info(args: argparse.Namespace) -> int:
+    from haptics.mesh import mesh_info
+
+    try:
+        report = mesh_info(args.mesh, args.scale, args.units)
+    except BadObject as e:
+        raise UsageError(str(e)) from e
+    if args.json:
+        print(json.dumps(report.as_dict()))
+        return 0
+    size = " x ".join(f"{s:g}" for s in report.size_cells)
+    print(f"{report.path}: {report.vertices} vertices, {report.faces} faces, watertight: {report.watertight}")
+    print(f"  scale: {report.cells_per_unit:g} cells per file unit; size {size} cells")
+    print(f"  object: {report.kind} of {report.cells} cells, {'convex' if report.convex else 'concave'}")
+    print(f"  collision: {report.collision}")
+    print(f"  locations: {report.locations} unit squares, {report.reachable_locations} reachable by the hand")
+    print(f"  hand states from the RL start: {report.states}; symmetries (proper rotations): {report.symmetries}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="haptics", description="Haptic exploration of objects by a palm/finger hand.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
+    def mesh_scale(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--scale", type=float, help="mesh objects: cells per file unit (default: the mesh's own grid)")
+        p.add_argument("--units", choices=("m", "cm", "mm"), help="mesh objects: the file's units (a cell is 5 cm)")
+
     def common(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--object", default="cube", help="cube, cuboid or XxYxZ (unit cells); default cube")
+        p.add_argument("--object", default="cube", help=OBJECT_HELP)
         p.add_argument("--hand", default="articulated", choices=sorted(HANDS), help="default articulated")
+        mesh_scale(p)
 
     def record(p: argparse.ArgumentParser) -> None:
         p.add_argument("--record", type=Path, metavar="PATH.rrd", help="write a rerun recording of the run")
@@ -507,7 +537,8 @@ def build_parser() -> argparse.ArgumentParser:
     gr.set_defaults(run=cmd_graph)
 
     re = sub.add_parser("reach", help="goal-oriented learning on the MSOM (Algorithm 1) against the baseline")
-    re.add_argument("--object", default="cube", help="cube, cuboid or XxYxZ (unit cells); default cube")
+    re.add_argument("--object", default="cube", help=OBJECT_HELP)
+    mesh_scale(re)
     re.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
     re.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
     re.add_argument("--mode", default="paper", choices=("paper", "paper-literal", "improved"), help="default paper")
@@ -537,6 +568,12 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--out", type=Path, help="table file (default: the cache that --world table reads)")
     outputs(co)
     co.set_defaults(run=cmd_compile)
+    mi = sub.add_parser("mesh-info", help="what the project will do with a mesh file")
+    mi.add_argument("mesh", type=Path, metavar="PATH", help="STL, OBJ, PLY or GLB")
+    mesh_scale(mi)
+    mi.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    mi.set_defaults(run=cmd_mesh_info)
+
     pl = sub.add_parser("plot", help="a PNG summary of a recording (hit map, unit-location map, curves)")
     pl.add_argument("recording", type=Path, metavar="PATH.rrd", help="a recording made with --record")
     pl.add_argument("--out", type=Path, help="the PNG (default: PATH.png)")

@@ -17,7 +17,7 @@ import mujoco
 import mujoco.rollout
 import numpy as np
 
-from haptics.box import Box
+from haptics.box import Box, Polycube, face_normal
 from haptics.motion import MotionConfig, Pose, compose, measured_state, nominal_pose, trajectories
 from haptics.rules import HandState
 from haptics.scene import HAND_PREFIX, SceneConfig, build_model
@@ -143,6 +143,8 @@ class PhysicalHands:
         self._palm_geom = m.geom(HAND_PREFIX + "palm").id
         self._finger_geom = m.geom(HAND_PREFIX + "finger").id
         self._object_geom = m.geom("object").id
+        cell_geoms = [g for g in range(m.ngeom) if m.geom(g).name.startswith("object_cell")]
+        self._object_geoms = np.array(cell_geoms or [self._object_geom])  # what the hand collides with
         self._pads = np.array([self._palm_geom, self._finger_geom])
         self._landmark_geoms = [
             [mm.geom(f"landmark{j}").id for j in range(len(lm))]
@@ -457,6 +459,8 @@ class PhysicalHands:
 
     def _square_at(self, point: np.ndarray) -> int | None:
         """The square whose face holds ``point`` (object frame), or None."""
+        if isinstance(self.box, Polycube):
+            return self._polycube_square_at(point)
         size = np.array(self.box.size, dtype=np.float64) * self.cell
         best = None
         for axis in range(3):
@@ -471,6 +475,22 @@ class PhysicalHands:
         centre = np.clip(centre, 1, np.array(self.box.doubled) - 1)
         centre[axis] = self.box.doubled[axis] if sign > 0 else 0
         return self.box.location_at((int(centre[0]), int(centre[1]), int(centre[2])))
+
+    def _polycube_square_at(self, point: np.ndarray) -> int | None:
+        if not hasattr(self, "_square_centres"):
+            self._square_centres = (
+                np.array([loc.centre for loc in self.box.locations], dtype=np.float64) * self.cell / 2
+            )
+            self._square_normals = np.array([face_normal(loc.face) for loc in self.box.locations], dtype=np.float64)
+        offset = point - self._square_centres
+        off_plane = np.abs((offset * self._square_normals).sum(axis=1))
+        in_plane = np.abs(offset - (offset * self._square_normals).sum(axis=1)[:, None] * self._square_normals).max(
+            axis=1
+        )
+        ok = (off_plane < CONTACT_TOLERANCE) & (in_plane <= self.cell / 2 + CONTACT_TOLERANCE)
+        if not ok.any():
+            return None
+        return int(np.flatnonzero(ok)[np.argmin(off_plane[ok] + in_plane[ok] * 1e-3)])
 
     def _observe(self, b: int, contacts: tuple[int, int] | None = None) -> Outcome:
         """Contacts, landmarks and ground truth of hand ``b`` in its current state."""
@@ -493,7 +513,7 @@ class PhysicalHands:
         pad = np.where(np.isin(g1, self._pads), g1, g2)
         other = np.where(pad == g1, g2, g1)
         landmark_ids = self._landmark_geoms[b]
-        on_object = np.isin(pad, self._pads) & ((other == self._object_geom) | np.isin(other, landmark_ids))
+        on_object = np.isin(pad, self._pads) & (np.isin(other, self._object_geoms) | np.isin(other, landmark_ids))
         touched = sorted({landmark_ids.index(int(g)) for g in other[on_object] if g in landmark_ids})
         location = None
         for geom, touching in ((self._palm_geom, contacts[0]), (self._finger_geom, contacts[1])):

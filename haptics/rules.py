@@ -12,7 +12,7 @@ import dataclasses
 from typing import Protocol
 
 from haptics import actions as act
-from haptics.box import Box, Vec, add, axis_of, cross, face_name, neg
+from haptics.box import BadObject, Box, Vec, add, cross, face_name, neg
 
 FLAT, FINGER_OVER, BENT, PALM_OVER = "flat", "finger_over", "bent", "palm_over"
 KINDS: tuple[str, ...] = (FLAT, FINGER_OVER, BENT, PALM_OVER)
@@ -101,19 +101,25 @@ class ArticulatedRules:
         self.box = box
 
     def start(self) -> HandState:
-        """Straight on +z, palm on the square at the smallest x and y, heading +x."""
-        return HandState(normal=(0, 0, 1), palm=(1, 1, self.box.doubled[2]), heading=(1, 0, 0))
+        """Straight on +z, palm on the square at the smallest x and y, heading +x (on a
+        polycube, the first of +x, +y, -x, -y that is a legal state there)."""
+        for heading in ((1, 0, 0), (0, 1, 0), (-1, 0, 0), (0, -1, 0)):
+            state = HandState(normal=(0, 0, 1), palm=self.box.start_centre, heading=heading)
+            if self.kind(state) is not None:
+                return state
+        raise BadObject(f"{self.box.name}: the hand cannot be placed on its start square {self.box.start_centre}")
 
     def kind(self, s: HandState) -> str | None:
         """The kind of a state, or None when it is not legal."""
+        if self.box.inside(s.palm) or self.box.inside(s.finger()):
+            return None  # a segment would be inside the object (at a concave edge, say)
         palm_on = self.box.on_face(s.normal, s.palm)
         if s.bent:
             finger_on = self.box.on_face(s.heading, s.finger())
             return BENT if palm_on and finger_on else None
-        in_plane = s.palm[axis_of(s.normal)] == self.box.plane(s.normal)
+        # Straight: palm and finger lie in one plane, so one of them on a face of normal
+        # ``s.normal`` puts the hand in that face's plane.
         finger_on = self.box.on_face(s.normal, s.finger())
-        if not in_plane:
-            return None
         if palm_on and finger_on:
             return FLAT
         if palm_on:
@@ -132,7 +138,9 @@ class ArticulatedRules:
             if not (s.bent and action in (act.FORWARD, act.BACK)):
                 new = dataclasses.replace(s, palm=add(s.palm, _translation(s, action), 2))
         elif action in (act.ROTATE_CW, act.ROTATE_CCW):
-            if kind in (FLAT, FINGER_OVER):  # straight, palm on its face
+            # Straight; on a box only with the palm on its face (a palm over an edge swings the
+            # finger off the face), on a polycube also over a notch if the finger lands on a face.
+            if kind in (FLAT, FINGER_OVER, PALM_OVER):
                 right = _right(s)
                 new = dataclasses.replace(s, heading=right if action == act.ROTATE_CW else neg(right))
         elif action == act.BEND_FINGER:
@@ -185,7 +193,7 @@ class UnarticulatedRules:
         self.box = box
 
     def start(self) -> HandState:
-        return HandState(normal=(0, 0, 1), palm=(1, 1, self.box.doubled[2]), heading=(1, 0, 0))
+        return HandState(normal=(0, 0, 1), palm=self.box.start_centre, heading=(1, 0, 0))
 
     def step(self, s: HandState, action: int) -> HandState | None:
         if action in (act.ROTATE_CW, act.ROTATE_CCW):
@@ -197,13 +205,14 @@ class UnarticulatedRules:
         ahead = add(s.palm, d, 2)
         if self.box.on_face(s.normal, ahead):
             return dataclasses.replace(s, palm=ahead)
+        if self.box.inside(ahead) or self.box.on_face(neg(d), add(add(s.palm, d), s.normal)):
+            return None  # a wall rises ahead (a concave edge): the palm is stopped
         # Over the edge: rotate palm, normal and heading a quarter turn about the edge.
+        over = add(add(s.palm, d), neg(s.normal))
+        if not self.box.on_face(d, over):
+            return None
         turn = {d: neg(s.normal), neg(d): s.normal}
-        return HandState(
-            normal=d,
-            palm=add(add(s.palm, d), neg(s.normal)),
-            heading=turn.get(s.heading, s.heading),
-        )
+        return HandState(normal=d, palm=over, heading=turn.get(s.heading, s.heading))
 
     def observe(self, s: HandState) -> Observation:
         loc = self.box.location_at(s.palm)
@@ -227,7 +236,8 @@ def rules_for(hand: str, box: Box) -> ArticulatedRules | UnarticulatedRules:
 
 
 def goal_location(box: Box) -> int:
-    """The RL goal: the -z square at the largest x and y (opposite the start square)."""
-    loc = box.location_at((box.doubled[0] - 1, box.doubled[1] - 1, 0))
+    """The RL goal: the -z square at the largest x and y (opposite the start square; on a
+    polycube, the lowest such)."""
+    loc = box.location_at(box.goal_centre)
     assert loc is not None
     return loc

@@ -14,7 +14,7 @@ import mujoco
 import numpy as np
 import trimesh
 
-from haptics.box import Box, face_normal
+from haptics.box import Box, Polycube, face_normal
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets" / "mjcf"
 HAND_XML = ASSETS / "hand.xml"
@@ -51,10 +51,30 @@ class BadScene(ValueError):
 
 
 def box_mesh(box: Box, cell: float) -> trimesh.Trimesh:
-    """A watertight box mesh spanning ``[0, X] x [0, Y] x [0, Z]`` cells."""
+    """A watertight mesh of the object's surface: a box spanning ``[0, X] x [0, Y] x [0, Z]``
+    cells, or a polycube's exposed cell faces (two triangles each, vertices merged)."""
+    if isinstance(box, Polycube):
+        return polycube_mesh(box, cell)
     extents = np.array(box.size, dtype=np.float64) * cell
     mesh = trimesh.creation.box(extents=extents)
     mesh.apply_translation(extents / 2)
+    return mesh
+
+
+def polycube_mesh(cube: Polycube, cell: float) -> trimesh.Trimesh:
+    vertices, faces = [], []
+    for loc in cube.locations:
+        n = np.array(face_normal(loc.face), dtype=np.float64)
+        axis = int(np.flatnonzero(n)[0])
+        t1, t2 = (np.eye(3)[i] for i in range(3) if i != axis)
+        if np.dot(np.cross(t1, t2), n) < 0:
+            t1, t2 = t2, t1  # counter-clockwise seen from outside
+        c = np.array(loc.centre, dtype=np.float64) / 2
+        k = len(vertices)
+        vertices += [c - (t1 + t2) / 2, c + (t1 - t2) / 2, c + (t1 + t2) / 2, c + (t2 - t1) / 2]
+        faces += [[k, k + 1, k + 2], [k, k + 2, k + 3]]
+    mesh = trimesh.Trimesh(np.array(vertices) * cell, np.array(faces), process=True)
+    mesh.merge_vertices()
     return mesh
 
 
@@ -75,6 +95,7 @@ def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
     mesh = box_mesh(box, config.cell)
     spec.add_mesh(name="object", uservert=mesh.vertices.ravel().tolist(), userface=mesh.faces.ravel().tolist())
     body = spec.worldbody.add_body(name="object")
+    concave = isinstance(box, Polycube)
     body.add_geom(
         name="object",
         type=mujoco.mjtGeom.mjGEOM_MESH,
@@ -82,7 +103,22 @@ def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
         rgba=[0.55, 0.6, 0.7, 1.0],
         friction=[0.5, 0.005, 0.0001],
         group=0,
+        # MuJoCo collides a mesh as its convex hull: a polycube collides as its cells instead
+        contype=0 if concave else 1,
+        conaffinity=0 if concave else 1,
     )
+    if concave:
+        half = config.cell / 2
+        for i, c in enumerate(sorted(box.cells)):
+            body.add_geom(
+                name=f"object_cell{i}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                pos=((np.array(c, dtype=np.float64) + 0.5) * config.cell).tolist(),
+                size=[half, half, half],
+                rgba=[0.55, 0.6, 0.7, 0.0],
+                friction=[0.5, 0.005, 0.0001],
+                group=3,
+            )
     half = config.landmark_size / 2
     for j, loc_id in enumerate(landmarks):
         loc = box.locations[loc_id]

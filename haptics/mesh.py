@@ -1,0 +1,276 @@
+"""User meshes as objects: import (STL, OBJ, PLY, GLB through trimesh), validate, scale to
+cells and, for meshes made of unit cells, read the cells.
+
+A mesh whose faces are axis-aligned and whose vertices lie on a grid is a polycube (a box,
+an L, a T, stairs, an open box...): its cells are found by ray parity at every cell centre
+and checked against the mesh (volume and area must match exactly), and it becomes a
+``haptics.box.Polycube`` (or a ``Box`` when the cells fill their bounding box), so the rules,
+the physics (one box geom per cell: exact, no convex hull) and every command work on it.
+Any other mesh is refused with a clear error for now: its surface patches and live physics
+are not built yet.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from haptics.box import BadObject, Box, Polycube
+
+MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb", ".gltf", ".off")
+MAX_FACES = 200_000
+"""More faces than this are refused (with the count): a unit-cell object needs far fewer."""
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+CELL_METRES = 0.05
+"""One cell in metres (``haptics.scene.SceneConfig.cell``): the hand's pads are 4.5 cm."""
+GRID_TOLERANCE = 1e-6
+"""Vertices within this many cells of a grid point count as on it."""
+
+
+class BadMesh(BadObject):
+    """A mesh file that cannot be made an object; the message names the file and the problem."""
+
+
+@dataclasses.dataclass
+class MeshReport:
+    """What the project will do with a mesh (``haptics mesh-info``)."""
+
+    path: str
+    vertices: int
+    faces: int
+    watertight: str
+    """``yes`` or ``repaired`` (holes filled, with a warning)."""
+    cells_per_unit: float
+    """Scale from the file's units to cells."""
+    size_cells: tuple[float, float, float]
+    kind: str
+    """``box`` or ``polycube``."""
+    cells: int
+    convex: bool
+    collision: str
+    """How MuJoCo collides it."""
+    locations: int
+    reachable_locations: int
+    """Squares the palm/finger hand can touch from the RL start (reference rules)."""
+    states: int
+    symmetries: int
+    """Proper rotations mapping the object onto itself."""
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def is_mesh_path(spec: str) -> bool:
+    return Path(spec).suffix.lower() in MESH_SUFFIXES or Path(spec).is_file()
+
+
+def _load(path: Path):
+    import trimesh
+
+    if not path.is_file():
+        raise BadMesh(f"{path}: no such file")
+    if path.suffix.lower() not in MESH_SUFFIXES:
+        raise BadMesh(f"{path}: not a mesh file (expected one of {', '.join(MESH_SUFFIXES)})")
+    try:
+        mesh = trimesh.load(str(path), force="mesh", process=False)
+    except Exception as e:  # trimesh raises many kinds of errors for files it cannot parse
+        raise BadMesh(f"{path}: cannot read the mesh ({type(e).__name__}: {e})") from e
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0 or len(mesh.vertices) == 0:
+        raise BadMesh(f"{path}: the mesh is empty (no faces)")
+    return mesh
+
+
+def _validate(path: Path, mesh) -> str:
+    """Checks in the order a user would fix them; returns ``yes`` or ``repaired`` (watertight)."""
+    import trimesh
+
+    if not np.isfinite(mesh.vertices).all():
+        bad = int((~np.isfinite(mesh.vertices)).any(axis=1).sum())
+        raise BadMesh(f"{path}: {bad} vertices have NaN or infinite coordinates")
+    if len(mesh.faces) > MAX_FACES:
+        raise BadMesh(f"{path}: {len(mesh.faces)} faces, more than the {MAX_FACES} allowed; simplify it first")
+    degenerate = int((mesh.area_faces <= 1e-12 * max(mesh.scale, 1e-12) ** 2).sum())
+    if degenerate:
+        raise BadMesh(f"{path}: {degenerate} degenerate faces (zero area)")
+    mesh.merge_vertices()
+    watertight = "yes"
+    if not mesh.is_watertight:
+        trimesh.repair.fill_holes(mesh)
+        if not mesh.is_watertight:
+            raise BadMesh(f"{path}: the mesh is not watertight (open edges that trimesh cannot close)")
+        warnings.warn(f"{path}: the mesh was not watertight; holes were filled", stacklevel=3)
+        watertight = "repaired"
+    if not mesh.is_winding_consistent:
+        raise BadMesh(f"{path}: inconsistent winding (neighbouring faces point opposite ways)")
+    if mesh.volume < 0:
+        mesh.invert()  # consistently wound inside out: turn it the right way
+    return watertight
+
+
+MAX_CELLS = 2_000
+"""Most cells an object may have (the reference rules enumerate every hand state)."""
+
+
+def _on_grid(vertices: np.ndarray, scale: float) -> bool:
+    v = (vertices - vertices.min(axis=0)) * scale
+    return bool(np.abs(v - np.round(v)).max() <= GRID_TOLERANCE * max(1.0, float(v.max())) * 10)
+
+
+def _default_scale(path: Path, vertices: np.ndarray) -> float:
+    """Metres (a cell is 5 cm, the hand's size) when the vertices lie on that grid and the
+    object stays small; otherwise the mesh's own grid (a mesh drawn in cells, say)."""
+    metres = 1.0 / CELL_METRES
+    extent = (vertices.max(axis=0) - vertices.min(axis=0)) * metres
+    if _on_grid(vertices, metres) and np.prod(np.maximum(np.round(extent), 1)) <= MAX_CELLS:
+        return metres
+    own = _grid_scale(path, vertices)
+    if np.prod((vertices.max(axis=0) - vertices.min(axis=0)) * own) > MAX_CELLS:
+        raise BadMesh(
+            f"{path}: not made of unit cells (its vertices lie on no grid of at most {MAX_CELLS} cells, "
+            "in metres or in its own units); only unit-cell objects (boxes, polycubes) are supported so far"
+        )
+    return own
+
+
+def _grid_scale(path: Path, vertices: np.ndarray) -> float:
+    """Cells per file unit: the largest grid spacing every vertex lies on, relative to the minimum."""
+    rel = vertices - vertices.min(axis=0)
+    tolerance = 1e-5 * max(float(rel.max()), 1e-12)  # float32 files carry noise of about 1e-7
+    values = np.unique(rel.ravel())
+    steps = np.diff(values)
+    steps = steps[steps > tolerance]
+    if steps.size == 0:
+        raise BadMesh(f"{path}: the mesh is flat (no extent)")
+    spacing = float(steps.min())
+    return 1.0 / spacing
+
+
+def _cells(path: Path, mesh, scale: float) -> set[tuple[int, int, int]]:
+    """The unit cells of a mesh scaled by ``scale``, or an error if it is not made of cells."""
+    v = (mesh.vertices - mesh.vertices.min(axis=0)) * scale
+    extent = v.max(axis=0)
+    if (extent < 1.0 - 1e-6).any():
+        shown = " x ".join(f"{e:.3g}" for e in extent)
+        raise BadMesh(f"{path}: too small for the hand: {shown} cells at {scale:g} cells per unit (at least 1 each)")
+    if np.prod(np.round(extent)) > 50 * MAX_CELLS:
+        raise BadMesh(f"{path}: {shown_size(extent)} cells at {scale:g} cells per unit: too large; give --scale")
+    if not _on_grid(mesh.vertices, scale):
+        raise BadMesh(
+            f"{path}: not made of unit cells at {scale:g} cells per unit (vertices off the grid); "
+            "only unit-cell objects (boxes, polycubes) are supported so far"
+        )
+    v = np.round(v)
+    normals = mesh.face_normals
+    axis_aligned = np.isclose(np.abs(normals).max(axis=1), 1.0, atol=1e-6)
+    if not axis_aligned.all():
+        raise BadMesh(
+            f"{path}: {int((~axis_aligned).sum())} faces are not axis-aligned; "
+            "only unit-cell objects (boxes, polycubes) are supported so far"
+        )
+    size = v.max(axis=0).astype(int)
+    # Ray parity along +z from every cell centre: count the horizontal faces above it.
+    tri = v[mesh.faces]
+    horizontal = np.abs(normals[:, 2]) > 0.5
+    tri = tri[horizontal]
+    ii, jj = np.meshgrid(np.arange(size[0]), np.arange(size[1]), indexing="ij")
+    # Off the centre by unequal small amounts: the centre itself lies on the diagonal that
+    # splits a square into two triangles.
+    px, py = ii.ravel() + 0.5123, jj.ravel() + 0.4871
+    a, b, c = tri[:, 0], tri[:, 1], tri[:, 2]
+
+    def edge(p, q, x, y):  # sign of the 2D cross product: which side of p->q the point lies
+        return (q[:, None, 0] - p[:, None, 0]) * (y[None] - p[:, None, 1]) - (q[:, None, 1] - p[:, None, 1]) * (
+            x[None] - p[:, None, 0]
+        )
+
+    e1, e2, e3 = edge(a, b, px, py), edge(b, c, px, py), edge(c, a, px, py)
+    covers = ((e1 > 0) & (e2 > 0) & (e3 > 0)) | ((e1 < 0) & (e2 < 0) & (e3 < 0))  # [faces, columns]
+    heights = a[:, 2]
+    cells = set()
+    for column in range(len(px)):
+        zs = np.sort(heights[covers[:, column]])
+        for k in range(size[2]):
+            if (zs > k + 0.5).sum() % 2 == 1:
+                cells.add((int(ii.ravel()[column]), int(jj.ravel()[column]), k))
+    if not cells:
+        raise BadMesh(f"{path}: no unit cell lies inside the mesh")
+    if len(cells) > MAX_CELLS:
+        raise BadMesh(f"{path}: {len(cells)} cells, more than the {MAX_CELLS} allowed; give a smaller --scale")
+    if not np.isclose(abs(mesh.volume) * scale**3, len(cells), rtol=1e-6):
+        volume = abs(mesh.volume) * scale**3
+        raise BadMesh(
+            f"{path}: not made of unit cells (volume {volume:.3f} cells, {len(cells)} cell centres inside); "
+            "only unit-cell objects (boxes, polycubes) are supported so far"
+        )
+    return cells
+
+
+def shown_size(extent) -> str:
+    return " x ".join(f"{e:.3g}" for e in extent)
+
+
+def load_object(path: str | Path, scale: float | None = None, units: str | None = None) -> Box:
+    """The object a mesh file describes, in cells.
+
+    ``scale`` is cells per file unit; ``units`` (``m``, ``cm``, ``mm``) converts through the
+    5 cm cell; neither: metres when the vertices lie on the 5 cm grid (a cell the size of the
+    hand), else the largest grid the vertices lie on is one cell (a mesh drawn in cells).
+    """
+    path = Path(path)
+    mesh = _load(path)
+    _validate(path, mesh)
+    scale = _scale(path, mesh, scale, units)
+    cells = _cells(path, mesh, scale)
+    cube = Polycube(cells, name=path.stem)
+    if not np.isclose(mesh.area * scale**2, cube.n_locations, rtol=1e-6):
+        raise BadMesh(f"{path}: the surface does not match its cells (internal or doubled faces?)")
+    return Box(cube.size) if cube.is_box else cube
+
+
+def _scale(path: Path, mesh, scale: float | None, units: str | None) -> float:
+    if scale is not None and units is not None:
+        raise BadMesh("give --scale or --units, not both")
+    if units is not None:
+        if units not in UNITS:
+            raise BadMesh(f"unknown units {units!r}; use one of {', '.join(UNITS)}")
+        return UNITS[units] / CELL_METRES
+    if scale is not None:
+        if not scale > 0:
+            raise BadMesh(f"--scale must be positive, got {scale}")
+        return float(scale)
+    return _default_scale(path, mesh.vertices)
+
+
+def mesh_info(path: str | Path, scale: float | None = None, units: str | None = None) -> MeshReport:
+    """Everything ``haptics mesh-info`` prints about a mesh file."""
+    from haptics.rules import ArticulatedRules
+    from haptics.table import compile_rules
+
+    path = Path(path)
+    mesh = _load(path)
+    watertight = _validate(path, mesh)
+    cells_per_unit = _scale(path, mesh, scale, units)
+    obj = load_object(path, scale, units)
+    table = compile_rules(ArticulatedRules(obj))
+    kind = "box" if not isinstance(obj, Polycube) else "polycube"
+    n_cells = obj.size[0] * obj.size[1] * obj.size[2] if kind == "box" else len(obj.cells)
+    convex = kind == "box"
+    return MeshReport(
+        path=str(path),
+        vertices=len(mesh.vertices),
+        faces=len(mesh.faces),
+        watertight=watertight,
+        cells_per_unit=cells_per_unit,
+        size_cells=tuple(float(x) for x in obj.size),
+        kind=kind,
+        cells=n_cells,
+        convex=convex,
+        collision="one mesh geom (convex: its hull is exact)" if convex else f"{n_cells} box geoms, one per cell",
+        locations=obj.n_locations,
+        reachable_locations=len(set(table.location.tolist())),
+        states=table.n_states,
+        symmetries=len(obj.rotations()),
+    )
