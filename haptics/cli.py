@@ -15,20 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from haptics.box import BadObject, Box, draw_landmarks, parse_object
+from haptics.box import BadObject, Box, parse_object
 from haptics.compile import BadTable
 from haptics.physics import HandTooLarge
-from haptics.reference import reference_world
 from haptics.rules import HANDS, rules_for
 from haptics.scene import BadScene
 from haptics.table import compile_rules
+from haptics.worlds import PHYSICAL_HANDS, WORLDS, world_factory
 from learning.checkpoint import BadCheckpoint
-
-WORLDS = ("reference", "table", "mujoco")
-"""Worlds ``explore`` can run on: the exact rules, the physics-checked table, live MuJoCo."""
-
-PHYSICAL_HANDS = ("articulated",)
-"""Hands that exist in the physical worlds (``table`` and ``mujoco``)."""
 
 EXIT_USAGE = 2
 """Exit code for bad input (as argparse uses)."""
@@ -122,24 +116,7 @@ def _write_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
-def _world_factory(box: Box, hand: str, world: str, k: int):
-    """``make_world(landmark rngs)`` for the named world (landmarks drawn per hand)."""
-
-    def make_world(rngs: list[np.random.Generator]):
-        landmarks = [draw_landmarks(box.n_locations, k, r) for r in rngs]
-        if world == "mujoco":
-            from haptics.mujoco_world import MuJoCoWorld
-
-            return MuJoCoWorld(box, landmarks)
-        if world == "table":
-            from haptics.compile import physics_table
-            from haptics.reference import TableWorld
-
-            table, _ = physics_table(box, log=lambda msg: print(f"haptics: {msg}", file=sys.stderr))
-            return TableWorld(box, table, landmarks)
-        return reference_world(box, hand, landmarks)
-
-    return make_world
+_world_factory = world_factory
 
 
 def _check_world(world: str, hand: str) -> None:
@@ -495,6 +472,36 @@ def cmd_mesh_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from haptics.compile import physics_table
+    from haptics.reproduce import FULL, QUICK, plan, reproduce, total_cost
+    from learning.sweep import BadSweep
+
+    scale = QUICK if args.quick else FULL
+    out = args.out or Path("runs") / ("reproduce-quick" if args.quick else "reproduce")
+    backend = "local" if args.ray is None else ("ray-local" if args.ray == "local" else f"ray:{args.ray}")
+    runs = plan(scale)
+    for name in sorted({r.params["object"] for r in runs if r.params["world"] == "table"}):
+        physics_table(parse_object(name), log=lambda msg: print(f"haptics: {msg}", file=sys.stderr))
+    log = (lambda msg: tqdm_write(msg)) if not args.quiet else (lambda msg: print(msg, file=sys.stderr))
+    with _progress(round(total_cost(runs)), f"reproduce ({len(runs)} runs)", not args.quiet) as tick:
+        try:
+            path, sweep = reproduce(
+                out, scale, backend, args.workers, progress=lambda c: tick(round(c)), log=log, runs=runs
+            )
+        except BadSweep as e:
+            raise UsageError(str(e)) from e
+    print(path.read_text().split("## Figures")[0].rstrip())
+    print(f"\nwritten to {out}: REPORT.md, results.csv, claims.json, figures, runs/")
+    return 1 if sweep.failed else 0
+
+
+def tqdm_write(msg: str) -> None:
+    from tqdm import tqdm
+
+    tqdm.write(msg, file=sys.stderr)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="haptics", description="Haptic exploration of objects by a palm/finger hand.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -568,6 +575,14 @@ def build_parser() -> argparse.ArgumentParser:
     co.add_argument("--out", type=Path, help="table file (default: the cache that --world table reads)")
     outputs(co)
     co.set_defaults(run=cmd_compile)
+    rp = sub.add_parser("reproduce", help="the paper's experiments in one sweep, with REPORT.md")
+    rp.add_argument("--quick", action="store_true", help="5 seeds, short runs: the same code paths in minutes")
+    rp.add_argument("--out", type=Path, help="output folder (default runs/reproduce or runs/reproduce-quick)")
+    rp.add_argument("--ray", metavar="ADDRESS|local", help="run on Ray: a cluster's address (or auto), or local")
+    rp.add_argument("--workers", type=_positive, help="parallel runs (default: all cores)")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    rp.set_defaults(run=cmd_reproduce)
+
     mi = sub.add_parser("mesh-info", help="what the project will do with a mesh file")
     mi.add_argument("mesh", type=Path, metavar="PATH", help="STL, OBJ, PLY or GLB")
     mesh_scale(mi)
