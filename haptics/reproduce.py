@@ -31,6 +31,7 @@ class Scale:
     heldout: int
     epochs: int
     reach_landmarks: tuple[int, ...] = (0, 4, 12, 24)
+    representation_epochs: int = 50
 
 
 FULL = Scale(seeds=30, steps=20_000, heldout=1_000, epochs=50_000)
@@ -76,6 +77,7 @@ def plan(scale: Scale) -> list[Run]:
                 "mode": mode,
                 "seeds": seeds,
                 "epochs": scale.epochs,
+                "representation_epochs": scale.representation_epochs,
             }
             per_epoch = 100 if mode == "paper" else 12  # attempts an epoch takes, about
             runs.append(Run(f"reach-cube-{mode}-k{k}", params, cost=scale.seeds * scale.epochs * per_epoch / 40))
@@ -108,7 +110,9 @@ def execute(params: dict) -> dict:
         from learning.reach import ReachConfig, random_walk_with_memory, reach
         from learning.report import reach_summary, reach_windows
 
-        config = ReachConfig(epochs=params["epochs"], mode=params["mode"])
+        config = ReachConfig(
+            epochs=params["epochs"], representation_epochs=params.get("representation_epochs", 50), mode=params["mode"]
+        )
         result = reach(make_world, params["seeds"], config)
         walk = world_factory(box, "articulated", params["world"], 0)
         empty = np.random.default_rng(0)
