@@ -168,19 +168,25 @@ class Box:
         return best.centre
 
     def neighbours(self, location: int) -> list[int]:
-        """Edge-adjacent squares: on the same face, and across each edge of the face."""
+        """The four edge-adjacent squares: up a concave edge, on across the plane, or down
+        over a convex edge, whichever the surface does at each edge."""
         loc = self.locations[location]
         n = face_normal(loc.face)
         normal_axis = "xyz".index(loc.face[1])
         out = []
         for axis, sign in itertools.product(range(3), (1, -1)):
             if axis == normal_axis:
-                continue  # not tangent to the face
+                continue
             d = unit(axis, sign)
-            same = self._by_centre.get(add(loc.centre, d, 2))
-            across = self._by_centre.get(add(add(loc.centre, d), neg(n)))
-            out.append(same if same is not None else across)
-        return sorted(x for x in out if x is not None)
+            for point, normal in (
+                (add(add(loc.centre, d), n), neg(d)),
+                (add(loc.centre, d, 2), n),
+                (add(add(loc.centre, d), neg(n)), d),
+            ):
+                if self.on_face(normal, point):
+                    out.append(self._by_centre[point])
+                    break
+        return sorted(out)
 
     def geodesic(self) -> np.ndarray:
         """Shortest hop counts between all pairs of squares (BFS on the adjacency graph)."""
@@ -286,31 +292,6 @@ class Polycube(Box):
 
     def solid(self, cell: Vec) -> bool:
         return cell in self.cells
-
-    def on_face(self, normal: Vec, point: Vec) -> bool:
-        loc = self._by_centre.get(point)
-        return loc is not None and self.locations[loc].face == face_name(normal)
-
-    def neighbours(self, location: int) -> list[int]:
-        """The four edge-adjacent squares: up a concave edge, on across the plane, or down
-        over a convex edge, whichever the surface does at each edge."""
-        loc = self.locations[location]
-        n = face_normal(loc.face)
-        normal_axis = "xyz".index(loc.face[1])
-        out = []
-        for axis, sign in itertools.product(range(3), (1, -1)):
-            if axis == normal_axis:
-                continue
-            d = unit(axis, sign)
-            for point, normal in (
-                (add(add(loc.centre, d), n), neg(d)),
-                (add(loc.centre, d, 2), n),
-                (add(add(loc.centre, d), neg(n)), d),
-            ):
-                if self.on_face(normal, point):
-                    out.append(self._by_centre[point])
-                    break
-        return sorted(out)
 
     def rotations(self) -> list[np.ndarray]:
         """The proper rotations (about the bounding box's centre) that map the cells onto themselves."""
