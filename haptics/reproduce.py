@@ -388,14 +388,16 @@ def figures(results: dict, out: Path) -> list[Path]:
         plt.close(fig)
         paths.append(out / "figure_6.png")
         fig, ax = plt.subplots(figsize=(7, 4.5))
+        baseline: dict[int, float] = {}
         for mode, colour in zip(MODES, ("tab:blue", "tab:green"), strict=True):
-            ks = sorted(int(s["config"]["landmarks"]) for n, s in reach.items() if s["config"]["mode"] == mode)
+            ks = sorted(int(s["config"]["landmarks"]) for s in reach.values() if s["config"]["mode"] == mode)
             if not ks:
                 continue
-            model = [reach[f"reach-cube-{mode}-k{k}"]["final_median_attempts"]["model"] for k in ks]
-            ax.plot(ks, model, "o-", color=colour, label=f"model, {mode} mode")
-            base = [reach[f"reach-cube-{mode}-k{k}"]["final_median_attempts"]["baseline"] for k in ks]
-        ax.plot(ks, base, "s--", color="tab:orange", label="random walk with memory")
+            finals = [reach[f"reach-cube-{mode}-k{k}"]["final_median_attempts"] for k in ks]
+            ax.plot(ks, [f["model"] for f in finals], "o-", color=colour, label=f"model, {mode} mode")
+            baseline.update({k: f["baseline"] for k, f in zip(ks, finals, strict=True)})
+        ks = sorted(baseline)
+        ax.plot(ks, [baseline[k] for k in ks], "s--", color="tab:orange", label="random walk with memory")
         ax.set(xlabel="landmarks", ylabel="final median attempts per epoch", title="Figure 7: cube", ylim=(0, 105))
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)

@@ -15,7 +15,6 @@ import dataclasses
 import json
 import multiprocessing
 import os
-import traceback
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -174,7 +173,3 @@ def _ray(todo, fn, directory, backend, workers, results, failed, progress, log, 
     finally:
         if started_here:
             ray.shutdown()
-
-
-def describe_failure(e: BaseException) -> str:
-    return "".join(traceback.format_exception_only(type(e), e)).strip()

@@ -108,8 +108,6 @@ def test_claims_on_hand_made_results():
     """A cube that beats chance clearly, and one that does not."""
 
     def summary(per_seed, chance=1 / 24):
-        import numpy as np
-
         from learning.report import mean_ci95
 
         return {
@@ -120,7 +118,6 @@ def test_claims_on_hand_made_results():
             },
             "chance": {"p_max": chance, "d_geodesic": 2.5},
             "config": {"landmarks": 0},
-            "_": np.zeros(1),
         }
 
     good = claims({"explore-cube-articulated-k0": summary([0.10, 0.11, 0.12, 0.10])})
