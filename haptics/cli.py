@@ -116,9 +116,6 @@ def _write_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
-_world_factory = world_factory
-
-
 def _check_world(world: str, hand: str) -> None:
     if world not in WORLDS:
         raise UsageError(f"unknown world {world!r}; worlds are {', '.join(WORLDS)}")
@@ -147,7 +144,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
         raise UsageError(str(e)) from e
     seeds = list(range(args.seed, args.seed + args.seeds))
     made = []
-    factory = _world_factory(box, args.hand, args.world, k)
+    factory = world_factory(box, args.hand, args.world, k)
     context = {
         "object": box.name,
         "locations": box.n_locations,
@@ -293,7 +290,7 @@ def _run_reach(args, box, k, world_name, seeds, config, context, out, recorder) 
     from learning.seeding import streams
 
     started = time.perf_counter()
-    make_world = _world_factory(box, "articulated", world_name, k)
+    make_world = world_factory(box, "articulated", world_name, k)
     world = make_world([streams(s).landmarks for s in seeds])
     world.reset("rl")
     if recorder is not None:
@@ -332,7 +329,7 @@ def _run_reach(args, box, k, world_name, seeds, config, context, out, recorder) 
         print(f"haptics reach: interrupted; resume with: haptics reach --resume {out}", file=sys.stderr)
         return 130
     walk_world = "table" if world_name == "table" else "reference"
-    walk = _world_factory(box, "articulated", walk_world, 0)
+    walk = world_factory(box, "articulated", walk_world, 0)
     empty = np.random.default_rng(0)
     base_attempts, base_reward = random_walk_with_memory(
         lambda n: walk([empty] * n), seeds, config.epochs, config.max_attempts

@@ -219,15 +219,18 @@ def load_object(path: str | Path, scale: float | None = None, units: str | None 
     5 cm cell; neither: metres when the vertices lie on the 5 cm grid (a cell the size of the
     hand), else the largest grid the vertices lie on is one cell (a mesh drawn in cells).
     """
-    path = Path(path)
+    return _read(Path(path), scale, units)[3]
+
+
+def _read(path: Path, scale: float | None, units: str | None):
+    """``(mesh, watertight, cells per unit, object)``: the file read and checked once."""
     mesh = _load(path)
-    _validate(path, mesh)
+    watertight = _validate(path, mesh)
     scale = _scale(path, mesh, scale, units)
-    cells = _cells(path, mesh, scale)
-    cube = Polycube(cells, name=path.stem)
+    cube = Polycube(_cells(path, mesh, scale), name=path.stem)
     if not np.isclose(mesh.area * scale**2, cube.n_locations, rtol=1e-6):
         raise BadMesh(f"{path}: the surface does not match its cells (internal or doubled faces?)")
-    return Box(cube.size) if cube.is_box else cube
+    return mesh, watertight, scale, Box(cube.size) if cube.is_box else cube
 
 
 def _scale(path: Path, mesh, scale: float | None, units: str | None) -> float:
@@ -250,10 +253,7 @@ def mesh_info(path: str | Path, scale: float | None = None, units: str | None = 
     from haptics.table import compile_rules
 
     path = Path(path)
-    mesh = _load(path)
-    watertight = _validate(path, mesh)
-    cells_per_unit = _scale(path, mesh, scale, units)
-    obj = load_object(path, scale, units)
+    mesh, watertight, cells_per_unit, obj = _read(path, scale, units)
     table = compile_rules(ArticulatedRules(obj))
     kind = "box" if not isinstance(obj, Polycube) else "polycube"
     n_cells = obj.size[0] * obj.size[1] * obj.size[2] if kind == "box" else len(obj.cells)

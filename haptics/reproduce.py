@@ -348,6 +348,17 @@ def write_table(rows: list[dict], path: Path) -> None:
         writer.writerows(rows)
 
 
+def _save(fig, ax, path: Path) -> Path:
+    import matplotlib.pyplot as plt
+
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def figures(results: dict, out: Path) -> list[Path]:
     import matplotlib
 
@@ -381,12 +392,7 @@ def figures(results: dict, out: Path) -> list[Path]:
             ylim=(0, 105),
             title="Figure 6: cube, no landmarks",
         )
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(out / "figure_6.png", dpi=110)
-        plt.close(fig)
-        paths.append(out / "figure_6.png")
+        paths.append(_save(fig, ax, out / "figure_6.png"))
         fig, ax = plt.subplots(figsize=(7, 4.5))
         baseline: dict[int, float] = {}
         for mode, colour in zip(MODES, ("tab:blue", "tab:green"), strict=True):
@@ -399,12 +405,7 @@ def figures(results: dict, out: Path) -> list[Path]:
         ks = sorted(baseline)
         ax.plot(ks, [baseline[k] for k in ks], "s--", color="tab:orange", label="random walk with memory")
         ax.set(xlabel="landmarks", ylabel="final median attempts per epoch", title="Figure 7: cube", ylim=(0, 105))
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(out / "figure_7.png", dpi=110)
-        plt.close(fig)
-        paths.append(out / "figure_7.png")
+        paths.append(_save(fig, ax, out / "figure_7.png"))
     return paths
 
 
