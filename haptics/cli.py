@@ -17,6 +17,7 @@ import numpy as np
 
 from haptics.box import BadObject, Box, parse_object
 from haptics.compile import BadTable
+from haptics.patches import PatchedMesh
 from haptics.physics import HandTooLarge
 from haptics.rules import HANDS, rules_for
 from haptics.scene import BadScene
@@ -59,11 +60,21 @@ def _landmark_count(text: str) -> int | str:
     return "all" if text.strip().lower() == "all" else _non_negative(text)
 
 
-def _box(spec: str, scale: float | None = None, units: str | None = None) -> Box:
+def _box(spec: str, scale: float | None = None, units: str | None = None) -> Box | PatchedMesh:
     try:
         return parse_object(spec, scale=scale, units=units)
     except BadObject as e:
         raise UsageError(str(e)) from e
+
+
+def _ruled(box: Box | PatchedMesh, command: str) -> Box:
+    """``box`` for a command that needs the reference rules, which curved objects do not have."""
+    if isinstance(box, PatchedMesh):
+        raise UsageError(
+            f"the {box.name} object is curved: it has no reference rules, so `haptics {command}` does not apply "
+            "to it; explore it with `haptics explore --world mujoco`"
+        )
+    return box
 
 
 def _resolve_landmarks(box: Box, k: int | str) -> int:
@@ -116,7 +127,12 @@ def _write_json(path: Path, data: dict) -> None:
     os.replace(tmp, path)
 
 
-def _check_world(world: str, hand: str) -> None:
+def _check_world(world: str, hand: str, box=None) -> None:
+    if isinstance(box, PatchedMesh) and world != "mujoco":
+        raise UsageError(
+            f"the {box.name} object is curved: there are no reference rules or tables for it, "
+            "so it is explored on the physics world only; give --world mujoco"
+        )
     if world not in WORLDS:
         raise UsageError(f"unknown world {world!r}; worlds are {', '.join(WORLDS)}")
     if world != "reference" and hand not in PHYSICAL_HANDS:
@@ -130,7 +146,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
 
     box = _box(args.object, args.scale, args.units)
     k = _resolve_landmarks(box, args.landmarks)
-    _check_world(args.world, args.hand)
+    _check_world(args.world, args.hand, box)
     if args.out is not None and args.out.is_dir():
         raise UsageError(f"--out {args.out} is a directory; give a file name")
     try:
@@ -209,7 +225,7 @@ def graph_summary(box: Box, hand: str) -> dict:
 
 
 def cmd_graph(args: argparse.Namespace) -> int:
-    box = _box(args.object, args.scale, args.units)
+    box = _ruled(_box(args.object, args.scale, args.units), "graph")
     graph = graph_summary(box, args.hand)
     if args.json:
         print(json.dumps(graph))
@@ -241,10 +257,10 @@ def cmd_reach(args: argparse.Namespace) -> int:
         context, config, out = meta["context"], ckpt.config_of(meta), args.resume
         if context.get("complete"):
             raise UsageError(f"{out}: that run has finished; its results are in {out / 'summary.json'}")
-        box = _box(context["object_spec"], context.get("object_scale"), context.get("object_units"))
+        box = _ruled(_box(context["object_spec"], context.get("object_scale"), context.get("object_units")), "reach")
         k, world_name, seeds = context["landmarks"], context["world"], meta["seeds"]
     else:
-        box = _box(args.object, args.scale, args.units)
+        box = _ruled(_box(args.object, args.scale, args.units), "reach")
         k = _resolve_landmarks(box, args.landmarks)
         world_name, seeds = args.world, list(range(args.seed, args.seed + args.seeds))
         try:
@@ -376,7 +392,7 @@ def _run_reach(args, box, k, world_name, seeds, config, context, out, recorder) 
 
 
 def _physical_box(args: argparse.Namespace) -> Box:
-    box = _box(args.object, args.scale, args.units)
+    box = _ruled(_box(args.object, args.scale, args.units), args.command)
     if args.hand not in PHYSICAL_HANDS:
         raise UsageError(f"the physical hand is the {' or '.join(PHYSICAL_HANDS)} one, not {args.hand!r}")
     return box
@@ -462,7 +478,16 @@ def cmd_mesh_info(args: argparse.Namespace) -> int:
     size = " x ".join(f"{s:g}" for s in report.size_cells)
     print(f"{report.path}: {report.vertices} vertices, {report.faces} faces, watertight: {report.watertight}")
     print(f"  scale: {report.cells_per_unit:g} cells per file unit; size {size} cells")
-    print(f"  object: {report.kind} of {report.cells} cells, {'convex' if report.convex else 'concave'}")
+    shape = "convex" if report.convex else "concave"
+    if report.kind == "curved":
+        print(f"  object: curved (not made of unit cells), {shape}")
+        print(f"  collision: {report.collision}")
+        print(f"  locations: {report.locations} surface patches of about one cell")
+        print(f"  the palm rests on {report.reachable_locations} of them (placed there in MuJoCo)")
+        note = f"; {report.symmetry_note}" if report.symmetry_note else ""
+        print(f"  symmetries (axis-aligned proper rotations): {report.symmetries}{note}")
+        return 0
+    print(f"  object: {report.kind} of {report.cells} cells, {shape}")
     print(f"  collision: {report.collision}")
     print(f"  locations: {report.locations} unit squares, {report.reachable_locations} reachable by the hand")
     print(f"  hand states from the RL start: {report.states}; symmetries (proper rotations): {report.symmetries}")

@@ -6,8 +6,9 @@ an L, a T, stairs, an open box...): its cells are found by ray parity at every c
 and checked against the mesh (volume and area must match exactly), and it becomes a
 ``haptics.box.Polycube`` (or a ``Box`` when the cells fill their bounding box), so the rules,
 the physics (one box geom per cell: exact, no convex hull) and every command work on it.
-Any other mesh is refused with a clear error for now: its surface patches and live physics
-are not built yet.
+Any other mesh (a sphere, a cylinder, a scan) is a curved object, ``haptics.patches.PatchedMesh``:
+its surface is cut into patches of about one cell, and the physical hand explores it live
+(``haptics.curved``), colliding with its convex parts (``haptics.convex``).
 """
 
 from __future__ import annotations
@@ -34,6 +35,16 @@ class BadMesh(BadObject):
     """A mesh file that cannot be made an object; the message names the file and the problem."""
 
 
+class NotCells(BadMesh):
+    """The mesh is not made of unit cells (it is read as a curved object instead)."""
+
+
+CURVED_DEFAULT_CELLS = 4.0
+"""Largest extent, in cells, of a curved mesh whose file units are not metres of a sensible size."""
+CURVED_METRES = (1.0, 20.0)
+"""A curved mesh is read in metres when its largest extent is this many cells (5 cm to 1 m)."""
+
+
 @dataclasses.dataclass
 class MeshReport:
     """What the project will do with a mesh (``haptics mesh-info``)."""
@@ -47,17 +58,22 @@ class MeshReport:
     """Scale from the file's units to cells."""
     size_cells: tuple[float, float, float]
     kind: str
-    """``box`` or ``polycube``."""
-    cells: int
+    """``box``, ``polycube`` or ``curved``."""
+    cells: int | None
+    """Unit cells (None for a curved object)."""
     convex: bool
     collision: str
     """How MuJoCo collides it."""
     locations: int
+    """Unit squares, or a curved object's patches."""
     reachable_locations: int
-    """Squares the palm/finger hand can touch from the RL start (reference rules)."""
-    states: int
+    """Squares the palm/finger hand can touch from the RL start (reference rules); on a curved
+    object, patches on which the palm, placed by MuJoCo, comes to rest touching."""
+    states: int | None
+    """Hand states reachable from the RL start (None for a curved object: its states are continuous)."""
     symmetries: int
-    """Proper rotations mapping the object onto itself."""
+    """Proper rotations mapping the object onto itself (on a curved object: axis-aligned ones)."""
+    symmetry_note: str = ""
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -128,9 +144,9 @@ def _default_scale(path: Path, vertices: np.ndarray) -> float:
         return metres
     own = _grid_scale(path, vertices)
     if np.prod((vertices.max(axis=0) - vertices.min(axis=0)) * own) > MAX_CELLS:
-        raise BadMesh(
+        raise NotCells(
             f"{path}: not made of unit cells (its vertices lie on no grid of at most {MAX_CELLS} cells, "
-            "in metres or in its own units); only unit-cell objects (boxes, polycubes) are supported so far"
+            "in metres or in its own units)"
         )
     return own
 
@@ -158,18 +174,12 @@ def _cells(path: Path, mesh, scale: float) -> set[tuple[int, int, int]]:
     if np.prod(np.round(extent)) > 50 * MAX_CELLS:
         raise BadMesh(f"{path}: {shown_size(extent)} cells at {scale:g} cells per unit: too large; give --scale")
     if not _on_grid(mesh.vertices, scale):
-        raise BadMesh(
-            f"{path}: not made of unit cells at {scale:g} cells per unit (vertices off the grid); "
-            "only unit-cell objects (boxes, polycubes) are supported so far"
-        )
+        raise NotCells(f"{path}: not made of unit cells at {scale:g} cells per unit (vertices off the grid)")
     v = np.round(v)
     normals = mesh.face_normals
     axis_aligned = np.isclose(np.abs(normals).max(axis=1), 1.0, atol=1e-6)
     if not axis_aligned.all():
-        raise BadMesh(
-            f"{path}: {int((~axis_aligned).sum())} faces are not axis-aligned; "
-            "only unit-cell objects (boxes, polycubes) are supported so far"
-        )
+        raise NotCells(f"{path}: {int((~axis_aligned).sum())} faces are not axis-aligned")
     size = v.max(axis=0).astype(int)
     # Ray parity along +z from every cell centre: count the horizontal faces above it.
     tri = v[mesh.faces]
@@ -201,10 +211,7 @@ def _cells(path: Path, mesh, scale: float) -> set[tuple[int, int, int]]:
         raise BadMesh(f"{path}: {len(cells)} cells, more than the {MAX_CELLS} allowed; give a smaller --scale")
     if not np.isclose(abs(mesh.volume) * scale**3, len(cells), rtol=1e-6):
         volume = abs(mesh.volume) * scale**3
-        raise BadMesh(
-            f"{path}: not made of unit cells (volume {volume:.3f} cells, {len(cells)} cell centres inside); "
-            "only unit-cell objects (boxes, polycubes) are supported so far"
-        )
+        raise NotCells(f"{path}: not made of unit cells (volume {volume:.3f} cells, {len(cells)} cell centres inside)")
     return cells
 
 
@@ -226,11 +233,47 @@ def _read(path: Path, scale: float | None, units: str | None):
     """``(mesh, watertight, cells per unit, object)``: the file read and checked once."""
     mesh = _load(path)
     watertight = _validate(path, mesh)
-    scale = _scale(path, mesh, scale, units)
-    cube = Polycube(_cells(path, mesh, scale), name=path.stem)
-    if not np.isclose(mesh.area * scale**2, cube.n_locations, rtol=1e-6):
-        raise BadMesh(f"{path}: the surface does not match its cells (internal or doubled faces?)")
-    return mesh, watertight, scale, Box(cube.size) if cube.is_box else cube
+    if np.isclose(np.abs(mesh.face_normals).max(axis=1), 1.0, atol=1e-6).all():
+        try:
+            cells_per_unit = _scale(path, mesh, scale, units)
+            cube = Polycube(_cells(path, mesh, cells_per_unit), name=path.stem)
+        except NotCells:
+            pass  # axis-aligned but off the grid: a curved object after all
+        else:
+            if not np.isclose(mesh.area * cells_per_unit**2, cube.n_locations, rtol=1e-6):
+                raise BadMesh(f"{path}: the surface does not match its cells (internal or doubled faces?)")
+            return mesh, watertight, cells_per_unit, Box(cube.size) if cube.is_box else cube
+    return (mesh, watertight, *_curved(path, mesh, scale, units))
+
+
+MAX_PATCHES = 2_000
+"""Most patches (cells of area) a curved object may have."""
+
+
+def _curved(path: Path, mesh, scale: float | None, units: str | None):
+    """``(cells per unit, PatchedMesh)`` of a mesh that is not made of unit cells."""
+    from haptics.patches import PatchedMesh
+
+    if scale is None and units is None:
+        largest = float(mesh.extents.max())
+        in_cells = largest / CELL_METRES
+        lo, hi = CURVED_METRES
+        cells_per_unit = 1.0 / CELL_METRES if lo <= in_cells <= hi else CURVED_DEFAULT_CELLS / largest
+    else:
+        cells_per_unit = _scale(path, mesh, scale, units)
+    scaled = mesh.copy()
+    scaled.apply_scale(cells_per_unit)
+    if (scaled.extents < 1.0 - 1e-6).any():
+        raise BadMesh(
+            f"{path}: too small for the hand: {shown_size(scaled.extents)} cells at {cells_per_unit:g} cells per unit "
+            "(at least 1 each; one cell is the 5 cm palm)"
+        )
+    if scaled.area > MAX_PATCHES:
+        raise BadMesh(f"{path}: {scaled.area:.0f} cells of surface, more than {MAX_PATCHES}; give a smaller --scale")
+    try:
+        return cells_per_unit, PatchedMesh(scaled, name=path.stem)
+    except BadObject as e:
+        raise BadMesh(f"{path}: {e}") from e
 
 
 def _scale(path: Path, mesh, scale: float | None, units: str | None) -> float:
@@ -249,28 +292,63 @@ def _scale(path: Path, mesh, scale: float | None, units: str | None) -> float:
 
 def mesh_info(path: str | Path, scale: float | None = None, units: str | None = None) -> MeshReport:
     """Everything ``haptics mesh-info`` prints about a mesh file."""
+    from haptics.patches import PatchedMesh
     from haptics.rules import ArticulatedRules
     from haptics.table import compile_rules
 
     path = Path(path)
     mesh, watertight, cells_per_unit, obj = _read(path, scale, units)
-    table = compile_rules(ArticulatedRules(obj))
-    kind = "box" if not isinstance(obj, Polycube) else "polycube"
-    n_cells = obj.size[0] * obj.size[1] * obj.size[2] if kind == "box" else len(obj.cells)
-    convex = kind == "box"
-    return MeshReport(
+    common = dict(
         path=str(path),
         vertices=len(mesh.vertices),
         faces=len(mesh.faces),
         watertight=watertight,
         cells_per_unit=cells_per_unit,
-        size_cells=tuple(float(x) for x in obj.size),
+        size_cells=tuple(round(float(x), 3) for x in obj.size),
+        locations=obj.n_locations,
+    )
+    if isinstance(obj, PatchedMesh):
+        from haptics.convex import convex_parts
+
+        parts = convex_parts(obj.raw)
+        sym = obj.symmetry()
+        note = "a sphere: without landmarks every patch is one orbit" if sym.sphere else ""
+        if not sym.sphere and sym.kept < sym.mesh_rotations:
+            note = f"{sym.kept} of them map the patches onto themselves (the ceiling counts those)"
+        return MeshReport(
+            **common,
+            kind="curved",
+            cells=None,
+            convex=parts.convex,
+            collision=parts.describe(),
+            reachable_locations=_resting_patches(obj),
+            states=None,
+            symmetries=sym.mesh_rotations,
+            symmetry_note=note,
+        )
+    table = compile_rules(ArticulatedRules(obj))
+    kind = "box" if not isinstance(obj, Polycube) else "polycube"
+    n_cells = obj.size[0] * obj.size[1] * obj.size[2] if kind == "box" else len(obj.cells)
+    convex = kind == "box"
+    return MeshReport(
+        **common,
         kind=kind,
         cells=n_cells,
         convex=convex,
         collision="one mesh geom (convex: its hull is exact)" if convex else f"{n_cells} box geoms, one per cell",
-        locations=obj.n_locations,
         reachable_locations=len(set(table.location.tolist())),
         states=table.n_states,
         symmetries=len(obj.rotations()),
+    )
+
+
+def _resting_patches(obj) -> int:
+    """Patches on which a palm placed at the middle, heading along x, rests touching (MuJoCo)."""
+    from haptics.curved import SurfaceHands
+
+    hands = SurfaceHands(obj, [[]])
+    cell = hands.cell
+    return sum(
+        bool(hands.place_poses([hands.pose_at(obj.centres[p] * cell, 0.0)], [0])[0].contacts[0])
+        for p in range(obj.n_locations)
     )

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from haptics.box import Box
-from haptics.physics import PhysicalHands, PhysicsConfig, PhysicsStats
+from haptics.physics import Outcome, PhysicalHands, PhysicsConfig, PhysicsStats
 from haptics.reference import BoxWorld
 from haptics.rules import ArticulatedRules
 from haptics.table import compile_rules
@@ -42,21 +42,26 @@ class MuJoCoWorld(BoxWorld):
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:
         outcomes = self.hands.act(self._checked(actions), active)
-        allowed = np.zeros(self.batch_size, bool)
-        x = np.zeros((self.batch_size, self._input_size))
-        a = self._n_actions
-        for b, out in enumerate(outcomes):
-            if out is None or not out.allowed:
-                continue
-            allowed[b] = True
-            if out.slip >= 0:
-                x[b, out.slip] = 1.0
-            x[b, a] = out.bent
-            x[b, a + 1 : a + 3] = out.contacts
-            x[b, [a + 3 + j for j in out.landmarks]] = 1.0
-            if out.location is not None:
-                self._location[b] = out.location
-        return Percept(allowed=allowed, x=x)
+        return percept(outcomes, self._n_actions, self._input_size, self._location)
 
     def locations(self) -> np.ndarray:
         return self._location.copy()
+
+
+def percept(outcomes: Sequence[Outcome | None], n_actions: int, input_size: int, location: np.ndarray) -> Percept:
+    """x(t) from what each physical hand felt; ``location`` is updated in place (ground truth)."""
+    allowed = np.zeros(len(outcomes), bool)
+    x = np.zeros((len(outcomes), input_size))
+    a = n_actions
+    for b, out in enumerate(outcomes):
+        if out is None or not out.allowed:
+            continue
+        allowed[b] = True
+        if out.slip >= 0:
+            x[b, out.slip] = 1.0
+        x[b, a] = out.bent
+        x[b, a + 1 : a + 3] = out.contacts
+        x[b, [a + 3 + j for j in out.landmarks]] = 1.0
+        if out.location is not None:
+            location[b] = out.location
+    return Percept(allowed=allowed, x=x)

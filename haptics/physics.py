@@ -143,7 +143,7 @@ class PhysicalHands:
         self._palm_geom = m.geom(HAND_PREFIX + "palm").id
         self._finger_geom = m.geom(HAND_PREFIX + "finger").id
         self._object_geom = m.geom("object").id
-        cell_geoms = [g for g in range(m.ngeom) if m.geom(g).name.startswith("object_cell")]
+        cell_geoms = [g for g in range(m.ngeom) if m.geom(g).name.startswith(("object_cell", "object_part"))]
         self._object_geoms = np.array(cell_geoms or [self._object_geom])  # what the hand collides with
         self._pads = np.array([self._palm_geom, self._finger_geom])
         self._landmark_geoms = [
@@ -208,13 +208,18 @@ class PhysicalHands:
         rows = list(range(self.batch_size)) if rows is None else list(rows)
         if len(rows) != len(states):
             raise ValueError(f"{len(states)} states for {len(rows)} hands")
+        return self.place_poses([nominal_pose(s, self.cell, self.pad_half) for s in states], rows, jitter)
+
+    def place_poses(
+        self, poses: Sequence[Pose], rows: Sequence[int], jitter: np.random.Generator | None = None
+    ) -> list[Outcome]:
+        """Put hands ``rows`` at commanded ``poses``, pressed on, and let them settle."""
         mc = self.config.motion
         n_settle = max(1, round(mc.settle_time / self.config.scene.timestep))
         out = []
-        for b, s in zip(rows, states, strict=True):
+        for b, pose in zip(rows, poses, strict=True):
             m = self.models[b]
             d = self._data[id(m)]
-            pose = nominal_pose(s, self.cell, self.pad_half)
             mujoco.mj_resetData(m, d)
             pos, quat, hinge = pose.pos - mc.press * pose.rot[:, 2], pose.quat(), pose.hinge
             if jitter is not None:
@@ -249,9 +254,12 @@ class PhysicalHands:
 
     # -- acting ------------------------------------------------------------------------------
 
-    def _controls(self, rows: np.ndarray, actions: np.ndarray) -> np.ndarray:
+    def _plan(self, rows: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[Pose]]:
+        """Per hand: controls ``[n, 14]`` (servo targets with feed-forward, then the anchor's
+        pose), servo targets ``[n, 7]`` in the anchor frame, and the commanded pose after."""
         mc = self.config.motion
         ctrl = np.zeros((len(rows), self.n_steps, 14))
+        ends = []
         for i, (b, a) in enumerate(zip(rows, actions, strict=True)):
             pose = self.poses[b]
             assert pose is not None, "place the hand before acting"
@@ -259,7 +267,8 @@ class PhysicalHands:
             ctrl[i, :, 6] += pose.hinge + mc.finger_bias
             ctrl[i, :, 7:10] = pose.pos
             ctrl[i, :, 10:14] = pose.quat()
-        return ctrl
+            ends.append(compose(pose, self._traj[a]))
+        return ctrl, self._targets[actions], ends
 
     def _rollout(self, rows: np.ndarray, start: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
         d = self._rollout_data
@@ -289,8 +298,7 @@ class PhysicalHands:
         if rows.size == 0:
             return out
         acts = actions[rows]
-        ctrl = self._controls(rows, acts)
-        targets = self._targets[acts]
+        ctrl, targets, ends = self._plan(rows, acts)
         hinge0 = np.array([self.poses[b].hinge for b in rows])
         start = self.state[rows]
         n1 = self._n_early
@@ -334,7 +342,7 @@ class PhysicalHands:
                 out[b] = self._refused(b, "lost_contact")
                 continue
             self.state[b] = self._good[b] = final[i]
-            self.poses[b] = compose(self.poses[b], self._traj[acts[i]])
+            self.poses[b] = ends[i]
             # The measured angle before the move (the state vector is time, then qpos), then per step.
             hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :, s["bend"]][:, 0]])
             features = integrate(
@@ -400,16 +408,21 @@ class PhysicalHands:
                 mujoco.mju_mat2Quat(quat[k, j], d.geom_xmat[g])
         return pos, quat
 
-    def nominal_pad_poses(self, b: int, state: HandState) -> tuple[np.ndarray, np.ndarray]:
-        """Pad poses ``[2, 3]``, ``[2, 4]`` of hand ``b`` placed at the nominal pose of ``state``
-        (no physics: where a world without it draws the hand)."""
-        m, d = self.models[b], self._scratch_data(b)
+    def pose_data(self, d: mujoco.MjData, state: HandState) -> None:
+        """Set ``d`` (of this batch's models) to the nominal pose of ``state``, kinematics done."""
+        m = self.models[0]
         pose = nominal_pose(state, self.cell, self.pad_half)
         mujoco.mj_resetData(m, d)
         d.qpos[self._root : self._root + 3] = pose.pos
         d.qpos[self._root + 3 : self._root + 7] = pose.quat()
         d.qpos[self._bend] = pose.hinge
         mujoco.mj_kinematics(m, d)
+
+    def nominal_pad_poses(self, b: int, state: HandState) -> tuple[np.ndarray, np.ndarray]:
+        """Pad poses ``[2, 3]``, ``[2, 4]`` of hand ``b`` placed at the nominal pose of ``state``
+        (no physics: where a world without it draws the hand)."""
+        d = self._scratch_data(b)
+        self.pose_data(d, state)
         quat = np.zeros((2, 4))
         for j, g in enumerate(self._pads):
             mujoco.mju_mat2Quat(quat[j], d.geom_xmat[g])

@@ -46,6 +46,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from haptics.box import FACES
+from haptics.patches import PatchedMesh
 
 FACE_COLOURS = {
     "+x": (230, 75, 60),
@@ -232,6 +233,22 @@ class Recorder:
             rr.Mesh3D(vertex_positions=vertices, triangle_indices=faces, albedo_factor=(0.75, 0.75, 0.78, 0.6)),
             static=True,
         )
+        if isinstance(box, PatchedMesh):
+            self._patches(box, landmarks, cell)
+        else:
+            self._squares(box, landmarks, cell)
+        halves = self.hands.pad_half_sizes
+        rec.log(
+            "world/hand/palm", rr.Boxes3D(half_sizes=[halves[0]], colors=(90, 90, 95), fill_mode="solid"), static=True
+        )
+        rec.log(
+            "world/hand/finger",
+            rr.Boxes3D(half_sizes=[halves[1]], colors=(140, 140, 150), fill_mode="solid"),
+            static=True,
+        )
+
+    def _squares(self, box, landmarks, cell: float) -> None:
+        rec = self.rec
         outlines = [_square_outline(box, loc, cell) for loc in box.locations]
         rec.log(
             "world/object/squares",
@@ -252,17 +269,25 @@ class Recorder:
                 rr.Boxes3D(centers=centres, half_sizes=halves, colors=(250, 170, 30), fill_mode="solid"),
                 static=True,
             )
-        halves = self.hands.pad_half_sizes
-        rec.log(
-            "world/hand/palm", rr.Boxes3D(half_sizes=[halves[0]], colors=(90, 90, 95), fill_mode="solid"), static=True
-        )
-        rec.log(
-            "world/hand/finger",
-            rr.Boxes3D(half_sizes=[halves[1]], colors=(140, 140, 150), fill_mode="solid"),
-            static=True,
-        )
         self._centres = np.array([loc.centre for loc in box.locations], dtype=np.float64) * cell / 2
         self._face_of = [loc.face for loc in box.locations]
+
+    def _patches(self, obj, landmarks, cell: float) -> None:
+        """A curved object's patch borders, coloured by the face each patch looks towards."""
+        fine = obj.mesh
+        pairs = fine.face_adjacency
+        border = obj.face_patch[pairs[:, 0]] != obj.face_patch[pairs[:, 1]]
+        edges = fine.vertices[fine.face_adjacency_edges[border]] * cell
+        colours = [FACE_COLOURS[obj.faces_of[p]] for p in obj.face_patch[pairs[border, 0]]]
+        self.rec.log("world/object/squares", rr.LineStrips3D(edges, colors=colours, radii=0.0004), static=True)
+        if len(landmarks):
+            self.rec.log(
+                "world/object/landmarks",
+                rr.Points3D(obj.centres[np.asarray(landmarks, dtype=int)] * cell, colors=(250, 170, 30), radii=0.004),
+                static=True,
+            )
+        self._centres = obj.centres * cell
+        self._face_of = list(obj.faces_of)
 
     def _buffer(self, name: str) -> _Columns:
         if name not in self._buffers:

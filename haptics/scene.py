@@ -15,6 +15,7 @@ import numpy as np
 import trimesh
 
 from haptics.box import Box, Polycube, face_normal
+from haptics.patches import PatchedMesh
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets" / "mjcf"
 HAND_XML = ASSETS / "hand.xml"
@@ -91,6 +92,9 @@ def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
     spec.option.iterations = config.iterations
     spec.option.gravity = [0.0, 0.0, 0.0]  # the object is held; the hand presses itself onto it
     spec.attach(mujoco.MjSpec.from_file(str(HAND_XML)), prefix=HAND_PREFIX, frame=spec.worldbody.add_frame())
+    if isinstance(box, PatchedMesh):
+        _curved_object(spec, box, landmarks, config)
+        return spec
 
     mesh = box_mesh(box, config.cell)
     spec.add_mesh(name="object", uservert=mesh.vertices.ravel().tolist(), userface=mesh.faces.ravel().tolist())
@@ -137,6 +141,59 @@ def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
             group=0,
         )
     return spec
+
+
+def _curved_object(spec: mujoco.MjSpec, obj: PatchedMesh, landmarks: Sequence[int], config: SceneConfig) -> None:
+    """A curved object: drawn as its mesh, collided as its convex parts, landmarks as patch hulls."""
+    from haptics.convex import convex_parts
+
+    cell = config.cell
+    parts = convex_parts(obj.raw)
+    spec.add_mesh(
+        name="object", uservert=(obj.raw.vertices * cell).ravel().tolist(), userface=obj.raw.faces.ravel().tolist()
+    )
+    body = spec.worldbody.add_body(name="object")
+    body.add_geom(
+        name="object",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname="object",
+        rgba=[0.55, 0.6, 0.7, 1.0],
+        friction=[0.5, 0.005, 0.0001],
+        group=0,
+        contype=1 if parts.convex else 0,
+        conaffinity=1 if parts.convex else 0,
+    )
+    if not parts.convex:
+        for i, (v, f) in enumerate(parts.parts):
+            spec.add_mesh(name=f"object_part{i}", uservert=(v * cell).ravel().tolist(), userface=f.ravel().tolist())
+            body.add_geom(
+                name=f"object_part{i}",
+                type=mujoco.mjtGeom.mjGEOM_MESH,
+                meshname=f"object_part{i}",
+                rgba=[0.55, 0.6, 0.7, 0.0],
+                friction=[0.5, 0.005, 0.0001],
+                group=3,
+            )
+    fine = obj.mesh
+    for j, patch in enumerate(landmarks):
+        faces = fine.faces[obj.face_patch == patch]
+        top = fine.vertices[np.unique(faces)] * cell
+        n = obj.normals[patch]
+        # The hull of a patch bridges a dish: sink it by the dish's depth and sense that much further.
+        centre = obj.centres[patch] * cell
+        sink = max(0.0, float(((top - centre) @ n).max()))
+        depth = config.landmark_recess + sink
+        hull = np.concatenate([top - n * depth, top - n * (depth + config.landmark_thickness)])
+        spec.add_mesh(name=f"landmark{j}", uservert=hull.ravel().tolist())
+        body.add_geom(
+            name=f"landmark{j}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"landmark{j}",
+            rgba=[0.9, 0.3, 0.2, 1.0],
+            margin=0.0,
+            gap=config.landmark_gap + sink,
+            group=0,
+        )
 
 
 def build_model(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoco.MjModel:

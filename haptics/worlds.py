@@ -7,6 +7,7 @@ import sys
 import numpy as np
 
 from haptics.box import Box, draw_landmarks
+from haptics.patches import PatchedMesh
 from haptics.reference import reference_world
 
 WORLDS = ("reference", "table", "mujoco")
@@ -15,11 +16,17 @@ PHYSICAL_HANDS = ("articulated",)
 """Hands the physical worlds (``table``, ``mujoco``) have."""
 
 
-def world_factory(box: Box, hand: str, world: str, k: int):
+def world_factory(box: Box | PatchedMesh, hand: str, world: str, k: int):
     """``make_world(landmark rngs)`` for the named world (landmarks drawn per hand)."""
 
     def make_world(rngs: list[np.random.Generator]):
         landmarks = [draw_landmarks(box.n_locations, k, r) for r in rngs]
+        if isinstance(box, PatchedMesh):
+            if world != "mujoco":
+                raise ValueError(f"the {box.name} object is curved: it has the mujoco world only, not {world!r}")
+            from haptics.curved import CurvedWorld
+
+            return CurvedWorld(box, landmarks)
         if world == "mujoco":
             from haptics.mujoco_world import MuJoCoWorld
 

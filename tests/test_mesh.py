@@ -146,9 +146,15 @@ def broken(tmp_path, kind):
         f[0] = f[0][::-1]
         trimesh.Trimesh(box.vertices, f, process=False).export(path)
         return path, "winding"
-    if kind == "sphere":
-        trimesh.creation.icosphere(subdivisions=2, radius=1.0).export(path)
-        return path, "only unit-cell objects"
+    if kind == "pieces":
+        a = trimesh.creation.icosphere(subdivisions=2, radius=0.05)
+        b = a.copy()
+        b.apply_translation((0.2, 0.0, 0.0))
+        trimesh.util.concatenate([a, b]).export(path)
+        return path, "more than one piece"
+    if kind == "small_sphere":
+        trimesh.creation.icosphere(subdivisions=2, radius=0.01).export(path)
+        return path, "too small"
     if kind == "small":
         trimesh.creation.box(extents=(0.05, 0.05, 0.01)).export(path)
         return path, "too small"
@@ -158,15 +164,18 @@ def broken(tmp_path, kind):
     raise AssertionError(kind)
 
 
-@pytest.mark.parametrize("kind", ["empty", "nan", "degenerate", "open", "winding", "sphere", "small", "garbage"])
+KINDS = ["empty", "nan", "degenerate", "open", "winding", "pieces", "small", "small_sphere", "garbage"]
+
+
+@pytest.mark.parametrize("kind", KINDS)
 def test_broken_meshes_give_one_clear_error_naming_the_file(tmp_path, kind):
     path, needle = broken(tmp_path, kind)
     with pytest.raises(BadMesh, match=needle) as err:
-        load_object(path, units="m" if kind == "small" else None)
+        load_object(path, units="m" if kind.startswith("small") else None)
     assert str(path) in str(err.value)
     r = subprocess.run(
         [sys.executable, "-m", "haptics.cli", "graph", "--object", str(path)]
-        + (["--units", "m"] if kind == "small" else []),
+        + (["--units", "m"] if kind.startswith("small") else []),
         capture_output=True,
         text=True,
     )

@@ -82,9 +82,10 @@ def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
     proc = subprocess.Popen(
         [sys.executable, "-m", "haptics.cli", *args, "--out", str(cut)], env=ENV, stderr=subprocess.PIPE, text=True
     )
-    deadline = time.time() + 120
-    while not (cut / "checkpoint.json").exists() and time.time() < deadline:
+    deadline = time.time() + 600  # generous: a loaded machine starts torch slowly
+    while not (cut / "checkpoint.json").exists() and time.time() < deadline and proc.poll() is None:
         time.sleep(0.05)
+    assert proc.poll() is None and (cut / "checkpoint.json").exists(), "the run wrote no checkpoint"
     time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)

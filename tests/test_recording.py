@@ -163,9 +163,10 @@ def test_an_interrupted_run_leaves_a_file_that_verifies(tmp_path, sig):
         stderr=subprocess.PIPE,
         text=True,
     )
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and (not rrd.exists() or rrd.stat().st_size < 200_000):
+    deadline = time.monotonic() + 600  # a loaded machine is slow to start MuJoCo and torch
+    while proc.poll() is None and time.monotonic() < deadline and (not rrd.exists() or rrd.stat().st_size < 200_000):
         time.sleep(0.2)  # until a few hundred steps are in the file
+    assert proc.poll() is None and rrd.stat().st_size >= 200_000, "the run never got a few hundred steps in"
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "interrupted" in err

@@ -65,8 +65,8 @@ def test_a_killed_sweep_resumes_and_ends_with_the_same_table(tmp_path):
         f"reproduce({str(out)!r}, TINY, 'local', 1, runs=tiny_runs())\n"
     )
     proc = subprocess.Popen([sys.executable, "-c", script], start_new_session=True, env={**os.environ})
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list((out / "runs").glob("*.json"))) < 2:
+    deadline = time.monotonic() + 600  # generous: a loaded machine is slow to spawn workers
+    while time.monotonic() < deadline and len(list((out / "runs").glob("*.json"))) < 2 and proc.poll() is None:
         time.sleep(0.2)
     os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its workers, mid-run
     proc.wait()
