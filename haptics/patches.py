@@ -157,21 +157,23 @@ class PatchedMesh:
         return Symmetry(mesh_rotations=found, kept=len(perms), sphere=sphere), perms
 
     def symmetry_orbits(self, landmarks: Sequence[int] = ()) -> np.ndarray:
-        """Orbit label of each patch under the symmetries that keep the landmark set.
+        """Orbit label of each patch under the symmetries that fix every landmark patch.
 
-        The symmetries are the axis-aligned rotations that map both the mesh and its patches
-        onto themselves; a sphere without landmarks is one orbit (every rotation maps it onto
-        itself, whatever the cut). Other continuous symmetries (a cylinder's turn about its
-        axis) are not counted, so there the ceiling is an upper bound.
+        Each landmark has an input bit of its own, so a symmetry must fix each one, not just
+        the set (as on boxes). The symmetries are the axis-aligned rotations that map both the
+        mesh and its patches onto themselves; a sphere without landmarks is one orbit (every
+        rotation maps it onto itself, whatever the cut). Continuous symmetries that remain
+        (a cylinder's turn about its axis; a sphere's about the axis through one landmark) are
+        not counted, so there the ceiling is an upper bound.
         """
         sym = self.symmetry()
         p = self.n_locations
         if sym.sphere and len(landmarks) == 0:
             return np.zeros(p, dtype=np.int64)
-        lm = set(int(x) for x in landmarks)
+        fixed = [int(x) for x in landmarks]
         labels = np.arange(p)
         for perm in self._permutations:
-            if {int(perm[j]) for j in lm} != lm:
+            if any(perm[j] != j for j in fixed):
                 continue
             for i in range(p):
                 a, b = labels[i], labels[perm[i]]

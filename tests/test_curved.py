@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -80,6 +81,23 @@ def test_symmetry_orbits_of_a_sphere_and_a_cylinder(sphere, cylinder):
     assert len(set(sphere.symmetry_orbits([3, 17]).tolist())) == sphere.n_locations
     sym = cylinder.symmetry()
     assert not sym.sphere and sym.mesh_rotations == 8  # quarter turns about the axis, half turns across
+
+
+def test_a_symmetry_must_fix_every_landmark(sphere):
+    """Each landmark has its own bit: a rotation that swaps two landmarks is no symmetry."""
+    import copy
+
+    obj = copy.copy(sphere)
+    p = obj.n_locations
+    swap = np.arange(p)
+    swap[[0, 1]] = [1, 0]
+    swap[[2, 3]] = [3, 2]
+    obj._symmetry = dataclasses.replace(sphere.symmetry(), sphere=False)
+    obj._permutations = [np.arange(p), swap]
+    assert len(set(obj.symmetry_orbits([]).tolist())) == p - 2  # 0~1 and 2~3
+    assert len(set(obj.symmetry_orbits([0, 1]).tolist())) == p  # the swap moves a landmark
+    orbits = obj.symmetry_orbits([7])  # the swap fixes patch 7
+    assert orbits[0] == orbits[1] and orbits[2] == orbits[3] and len(set(orbits.tolist())) == p - 2
 
 
 def test_a_concave_mesh_is_decomposed_checked_and_cached(tmp_path):
