@@ -37,6 +37,7 @@ def script(name: str, *args: str) -> str:
         ),
         ("literal_ceiling.py", ["--epochs", "40"], "e / (e + 9) = 0.232"),
         ("bench_record.py", ["--steps", "20", "--repeats", "1"], "ratio recorded / unrecorded"),
+        ("bench_envs.py", ["--steps", "200", "--physics", "5"], "AsyncVectorEnv, 2 envs"),
     ],
 )
 def test_benchmarks_and_studies_run(name, args, needle):
