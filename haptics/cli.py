@@ -24,6 +24,8 @@ from haptics.scene import BadScene
 from haptics.table import compile_rules
 from haptics.worlds import PHYSICAL_HANDS, WORLDS, world_factory
 from learning.checkpoint import BadCheckpoint
+from learning.hopfield import HopfieldConfig
+from learning.learner import LEARNERS
 
 EXIT_USAGE = 2
 """Exit code for bad input (as argparse uses)."""
@@ -154,19 +156,25 @@ def cmd_explore(args: argparse.Namespace) -> int:
             steps=args.steps,
             window=args.window,
             heldout_steps=args.heldout_steps,
-            msom=MSOMConfig(nu=args.nu),
+            msom=MSOMConfig(nu=args.nu, side=args.map_side),
+            learner=args.learner,
+            hopfield=HopfieldConfig(units=args.map_side**2),
         )
     except (BadConfig, ValueError) as e:
         raise UsageError(str(e)) from e
     seeds = list(range(args.seed, args.seed + args.seeds))
     made = []
-    factory = world_factory(box, args.hand, args.world, k)
+    placement, heldout_placement = _placements(args)
+    factory = world_factory(box, args.hand, args.world, k, placement, args.frame)
     context = {
         "object": box.name,
         "locations": box.n_locations,
         "hand": args.hand,
         "landmarks": k,
         "world": args.world,
+        "frame": args.frame,
+        "object_pose": None if placement is None else _pose_text(placement),
+        "heldout_pose": None if heldout_placement is None else _pose_text(heldout_placement),
     }
     recorder = _recorder(args, "explore", {**context, "seeds": seeds, "config": dataclasses.asdict(config)})
 
@@ -180,7 +188,8 @@ def cmd_explore(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     total = args.steps + args.heldout_steps
     with _recording(recorder), _progress(total, f"explore {box.name} x{len(seeds)} seeds", not args.quiet) as tick:
-        result = explore(make_world, seeds, config, progress=tick, observer=recorder)
+        moved = None if heldout_placement is None else (lambda world: world.set_placement(heldout_placement))
+        result = explore(make_world, seeds, config, progress=tick, observer=recorder, before_heldout=moved)
         if recorder is not None:
             recorder.snapshot(result.hit_map[recorder.hand], args.steps + args.heldout_steps - 1)
     summary = explore_summary(result, context)
@@ -198,6 +207,35 @@ def cmd_explore(args: argparse.Namespace) -> int:
         if recorder is not None:
             print(f"recording written to {recorder.path} (open it with: rerun {recorder.path})")
     return 0
+
+
+def _placements(args: argparse.Namespace):
+    """The object's pose (None: at the origin) and, when it differs, the held-out phase's."""
+    from haptics.physics import Placement
+
+    def read(text: str | None, draw: int):
+        if text is None or text == "same":
+            return None
+        if text == "random":
+            return Placement.random(np.random.default_rng([args.seed, draw]))
+        try:
+            return Placement.parse(text)
+        except ValueError as e:
+            raise UsageError(str(e)) from e
+
+    if (args.object_pose or args.heldout_pose or args.frame != "object") and args.world != "mujoco":
+        raise UsageError("--object-pose, --heldout-pose and --frame world need --world mujoco")
+    first = read(args.object_pose, 1)
+    if args.heldout_pose in (None, "same"):
+        return first, None
+    return first, read(args.heldout_pose, 2) or Placement()
+
+
+def _pose_text(p) -> str:
+    from scipy.spatial.transform import Rotation
+
+    angles = Rotation.from_matrix(p.rot).as_euler("xyz", degrees=True)
+    return ",".join(f"{v:.4f}" for v in (*p.pos, *angles))
 
 
 def graph_summary(box: Box, hand: str) -> dict:
@@ -250,6 +288,7 @@ def _default_reach_dir(box: Box, args: argparse.Namespace, k: int) -> Path:
 
 def cmd_reach(args: argparse.Namespace) -> int:
     from learning import checkpoint as ckpt
+    from learning.msom import MSOMConfig
     from learning.reach import BadReachConfig, ReachConfig
 
     if args.resume is not None:
@@ -264,7 +303,14 @@ def cmd_reach(args: argparse.Namespace) -> int:
         k = _resolve_landmarks(box, args.landmarks)
         world_name, seeds = args.world, list(range(args.seed, args.seed + args.seeds))
         try:
-            config = ReachConfig(epochs=args.epochs, representation_epochs=args.representation_epochs, mode=args.mode)
+            config = ReachConfig(
+                epochs=args.epochs,
+                representation_epochs=args.representation_epochs,
+                mode=args.mode,
+                msom=MSOMConfig(side=args.map_side, decay_steps=2_500),
+                learner=args.learner,
+                hopfield=HopfieldConfig(units=args.map_side**2),
+            )
         except BadReachConfig as e:
             raise UsageError(str(e)) from e
         out = args.out or _default_reach_dir(box, args, k)
@@ -279,6 +325,8 @@ def cmd_reach(args: argparse.Namespace) -> int:
             "world": world_name,
             "landmarks": k,
             "mode": args.mode,
+            "learner": args.learner,
+            "map_side": args.map_side,
             "epochs": args.epochs,
             "representation_epochs": args.representation_epochs,
             "seeds": seeds,
@@ -315,7 +363,7 @@ def _run_reach(args, box, k, world_name, seeds, config, context, out, recorder) 
     if args.resume is not None:
         ckpt.load_into(state, world, out)
     can_save = hasattr(world, "snapshot")
-    context["engine"] = "compiled" if fused.usable(world) else "torch"
+    context["engine"] = "compiled" if fused.usable(world) and config.learner == "msom" else "torch"
     stopping = {"flag": False}
 
     def on_signal(signum, frame):
@@ -502,7 +550,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     scale = QUICK if args.quick else FULL
     out = args.out or Path("runs") / ("reproduce-quick" if args.quick else "reproduce")
     backend = "local" if args.ray is None else ("ray-local" if args.ray == "local" else f"ray:{args.ray}")
-    runs = plan(scale)
+    runs = plan(scale, args.learner)
     for name in sorted({r.params["object"] for r in runs if r.params["world"] == "table"}):
         physics_table(parse_object(name), log=lambda msg: print(f"haptics: {msg}", file=sys.stderr))
     log = (lambda msg: tqdm_write(msg)) if not args.quiet else (lambda msg: print(msg, file=sys.stderr))
@@ -537,6 +585,13 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--hand", default="articulated", choices=sorted(HANDS), help="default articulated")
         mesh_scale(p)
 
+    def learner(p: argparse.ArgumentParser, side: bool = True) -> None:
+        p.add_argument("--learner", default="msom", choices=LEARNERS, help="sequence learner (default msom)")
+        if side:
+            p.add_argument(
+                "--map-side", type=_positive, default=10, help="N: N x N MSOM units, or N^2 Hopfield units (default 10)"
+            )
+
     def record(p: argparse.ArgumentParser) -> None:
         p.add_argument("--record", type=Path, metavar="PATH.rrd", help="write a rerun recording of the run")
 
@@ -555,6 +610,19 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--window", type=_positive, default=1_000, help="P_max sliding window phi (default 1000)")
     ex.add_argument("--heldout-steps", type=_non_negative, default=1_000, help="held-out steps (default 1000)")
     ex.add_argument("--nu", type=float, default=10.0, help="MSOM activity sharpness nu (default 10)")
+    ex.add_argument(
+        "--object-pose", metavar="random|X,Y,Z,RX,RY,RZ", help="stand the object here (m, degrees; mujoco world)"
+    )
+    ex.add_argument(
+        "--heldout-pose", metavar="same|random|X,Y,Z,RX,RY,RZ", help="the held-out phase's pose (default: same)"
+    )
+    ex.add_argument(
+        "--frame",
+        default="object",
+        choices=("object", "world"),
+        help="x(t) as felt (object, default), or plus the palm's world-frame position (world: a control)",
+    )
+    learner(ex)
     ex.add_argument("--out", type=Path, help="also write the JSON result to this file")
     record(ex)
     outputs(ex)
@@ -575,6 +643,7 @@ def build_parser() -> argparse.ArgumentParser:
     re.add_argument("--seed", type=_non_negative, default=0, help="first seed (default 0)")
     re.add_argument("--epochs", type=_positive, default=50_000, help="epochs, stage 1 included (default 50000)")
     re.add_argument("--representation-epochs", type=_non_negative, default=50, help="stage 1 epochs (default 50)")
+    learner(re)
     re.add_argument("--out", type=Path, help="output folder (default runs/reach/...)")
     re.add_argument("--resume", type=Path, help="continue the interrupted run in this folder")
     re.add_argument("--checkpoint-every", type=float, default=120.0, help="seconds between checkpoints")
@@ -603,6 +672,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--ray", metavar="ADDRESS|local", help="run on Ray: a cluster's address (or auto), or local")
     rp.add_argument("--workers", type=_positive, help="parallel runs (default: all cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    learner(rp, side=False)
     rp.set_defaults(run=cmd_reproduce)
 
     mi = sub.add_parser("mesh-info", help="what the project will do with a mesh file")

@@ -23,9 +23,9 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from haptics import actions as act
 from haptics.motion import Pose
-from haptics.mujoco_world import percept
+from haptics.mujoco_world import FRAMES, WORLD_CELLS, percept
 from haptics.patches import SHARP_ANGLE, PatchedMesh
-from haptics.physics import CONTACT_TOLERANCE, PhysicalHands, PhysicsConfig, PhysicsStats
+from haptics.physics import CONTACT_TOLERANCE, PhysicalHands, PhysicsConfig, PhysicsStats, Placement
 from haptics.world import Percept, Start, Surface
 
 WALK_STEPS = 10
@@ -39,8 +39,14 @@ PLACE_TRIES = 20
 class SurfaceHands(PhysicalHands):
     """A batch of physical hands on a curved object; hand ``b`` with landmark patches ``landmarks[b]``."""
 
-    def __init__(self, obj: PatchedMesh, landmarks: Sequence[Sequence[int]], config: PhysicsConfig | None = None):
-        super().__init__(obj, landmarks, config)
+    def __init__(
+        self,
+        obj: PatchedMesh,
+        landmarks: Sequence[Sequence[int]],
+        config: PhysicsConfig | None = None,
+        placement: Placement | None = None,
+    ):
+        super().__init__(obj, landmarks, config, placement)
         smooth = obj.smooth.copy()
         smooth.apply_scale(self.cell)
         self._surface = smooth
@@ -162,14 +168,24 @@ class CurvedWorld:
     bit, the two touch bits, then one bit per landmark patch.
     """
 
-    def __init__(self, obj: PatchedMesh, landmarks: Sequence[np.ndarray], config: PhysicsConfig | None = None):
+    def __init__(
+        self,
+        obj: PatchedMesh,
+        landmarks: Sequence[np.ndarray],
+        config: PhysicsConfig | None = None,
+        placement: Placement | None = None,
+        frame: str = "object",
+    ):
         from haptics.reference import check_landmarks
 
+        if frame not in FRAMES:
+            raise ValueError(f"unknown frame {frame!r}; frames are {', '.join(FRAMES)}")
         self.box = obj  # the recorder and the commands call the object ``box`` on every world
         self._landmarks = check_landmarks(obj, landmarks)
-        self.hands = SurfaceHands(obj, [lm.tolist() for lm in self._landmarks], config)
+        self.hands = SurfaceHands(obj, [lm.tolist() for lm in self._landmarks], config, placement)
         self._n_actions = len(act.ARTICULATED)
-        self._input_size = self._n_actions + 3 + len(self._landmarks[0])
+        self.frame = frame
+        self._input_size = self._n_actions + 3 + len(self._landmarks[0]) + (3 * WORLD_CELLS if frame == "world" else 0)
         orbits: dict[tuple[int, ...], np.ndarray] = {}
         for lm in self._landmarks:
             key = tuple(lm.tolist())
@@ -233,7 +249,11 @@ class CurvedWorld:
         if actions.shape != (self.batch_size,) or actions.min() < 0 or actions.max() >= self._n_actions:
             raise ValueError(f"actions must be {self.batch_size} ids in 0..{self._n_actions - 1}")
         outcomes = self.hands.act(actions, active)
-        return percept(outcomes, self._n_actions, self._input_size, self._location)
+        return percept(outcomes, self._n_actions, self._input_size, self._location, self.hands.cell, self.frame)
+
+    def set_placement(self, placement: Placement) -> None:
+        """Stand the object elsewhere (reset the hands afterwards)."""
+        self.hands.set_placement(placement)
 
     def locations(self) -> np.ndarray:
         return self._location.copy()

@@ -13,20 +13,43 @@ from collections.abc import Sequence
 import numpy as np
 
 from haptics.box import Box
-from haptics.physics import Outcome, PhysicalHands, PhysicsConfig, PhysicsStats
+from haptics.physics import Outcome, PhysicalHands, PhysicsConfig, PhysicsStats, Placement
 from haptics.reference import BoxWorld
 from haptics.rules import ArticulatedRules
 from haptics.table import compile_rules
 from haptics.world import Percept, Start
 
+FRAMES = ("object", "world")
+"""What x(t) is made of: what the hand feels (``object``: the model), or that plus the palm's
+world-frame position (``world``: a control that is not object-centred)."""
+WORLD_CELLS = 20
+"""The world-frame position code: per axis, which of 20 cells (of 5 cm, centred on the
+origin: +-0.5 m) the palm's centre is in, one-hot (60 bits)."""
+
 
 class MuJoCoWorld(BoxWorld):
     """A batch of physical palm/finger hands; implements ``haptics.world.World``."""
 
-    def __init__(self, box: Box, landmarks: Sequence[np.ndarray], config: PhysicsConfig | None = None):
+    def __init__(
+        self,
+        box: Box,
+        landmarks: Sequence[np.ndarray],
+        config: PhysicsConfig | None = None,
+        placement: Placement | None = None,
+        frame: str = "object",
+    ):
+        if frame not in FRAMES:
+            raise ValueError(f"unknown frame {frame!r}; frames are {', '.join(FRAMES)}")
         super().__init__(box, landmarks, compile_rules(ArticulatedRules(box)), state_bits=3)
-        self.hands = PhysicalHands(box, [lm.tolist() for lm in self._landmarks], config)
+        self.hands = PhysicalHands(box, [lm.tolist() for lm in self._landmarks], config, placement)
         self._location = np.zeros(self.batch_size, dtype=np.int64)
+        self.frame = frame
+        if frame == "world":
+            self._input_size += 3 * WORLD_CELLS
+
+    def set_placement(self, placement: Placement) -> None:
+        """Stand the object elsewhere (reset the hands afterwards)."""
+        self.hands.set_placement(placement)
 
     @property
     def stats(self) -> PhysicsStats:
@@ -42,14 +65,23 @@ class MuJoCoWorld(BoxWorld):
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:
         outcomes = self.hands.act(self._checked(actions), active)
-        return percept(outcomes, self._n_actions, self._input_size, self._location)
+        return percept(outcomes, self._n_actions, self._input_size, self._location, self.hands.cell, self.frame)
 
     def locations(self) -> np.ndarray:
         return self._location.copy()
 
 
-def percept(outcomes: Sequence[Outcome | None], n_actions: int, input_size: int, location: np.ndarray) -> Percept:
-    """x(t) from what each physical hand felt; ``location`` is updated in place (ground truth)."""
+def percept(
+    outcomes: Sequence[Outcome | None],
+    n_actions: int,
+    input_size: int,
+    location: np.ndarray,
+    cell: float = 0.05,
+    frame: str = "object",
+) -> Percept:
+    """x(t) from what each physical hand felt; ``location`` is updated in place (ground truth).
+
+    With ``frame="world"`` the last ``3 * WORLD_CELLS`` entries code the palm's world position."""
     allowed = np.zeros(len(outcomes), bool)
     x = np.zeros((len(outcomes), input_size))
     a = n_actions
@@ -62,6 +94,9 @@ def percept(outcomes: Sequence[Outcome | None], n_actions: int, input_size: int,
         x[b, a] = out.bent
         x[b, a + 1 : a + 3] = out.contacts
         x[b, [a + 3 + j for j in out.landmarks]] = 1.0
+        if frame == "world":
+            cells = np.clip(np.floor(out.palm_position / cell).astype(int) + WORLD_CELLS // 2, 0, WORLD_CELLS - 1)
+            x[b, input_size - 3 * WORLD_CELLS + np.arange(3) * WORLD_CELLS + cells] = 1.0
         if out.location is not None:
             location[b] = out.location
     return Percept(allowed=allowed, x=x)

@@ -49,6 +49,52 @@ class PhysicsConfig:
     """Time into a move, in seconds, at which blocked hands stop (the rest run on)."""
 
 
+@dataclasses.dataclass(frozen=True)
+class Placement:
+    """Where the object stands in the world: ``world = rot @ object + pos`` (metres).
+
+    Everything the hand feels is measured relative to the hand or the object (pad velocities
+    in the pads' frames, touch, the hinge), so a placement changes no outcome: the
+    representation is object-centred. Only world-frame readings (``Outcome.palm_position``)
+    change with it.
+    """
+
+    pos: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    rot: np.ndarray = dataclasses.field(default_factory=lambda: np.eye(3))
+
+    @staticmethod
+    def random(rng: np.random.Generator, reach: float = 0.25) -> Placement:
+        """A uniformly random rotation and a translation uniform in ``[-reach, reach]^3`` metres."""
+        from scipy.spatial.transform import Rotation
+
+        return Placement(rng.uniform(-reach, reach, size=3), Rotation.random(random_state=rng).as_matrix())
+
+    @staticmethod
+    def parse(text: str) -> Placement:
+        """``X,Y,Z,RX,RY,RZ``: metres, then extrinsic x-y-z rotations in degrees."""
+        from scipy.spatial.transform import Rotation
+
+        try:
+            values = [float(v) for v in text.split(",")]
+        except ValueError:
+            values = []
+        if len(values) != 6 or not np.isfinite(values).all():
+            raise ValueError(f"a pose is X,Y,Z,RX,RY,RZ (metres, degrees), got {text!r}")
+        return Placement(np.array(values[:3]), Rotation.from_euler("xyz", values[3:], degrees=True).as_matrix())
+
+    def quat(self) -> np.ndarray:
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, np.ascontiguousarray(self.rot, dtype=np.float64).ravel())
+        return q
+
+    def to_world(self, pose: Pose) -> Pose:
+        return Pose(pos=self.rot @ pose.pos + self.pos, rot=self.rot @ pose.rot, hinge=pose.hinge)
+
+    def to_object(self, points: np.ndarray) -> np.ndarray:
+        """World points ``[..., 3]`` in the object's frame."""
+        return (np.asarray(points) - self.pos) @ self.rot
+
+
 class HandTooLarge(ValueError):
     """The object's cells are smaller than the hand's pads: the hand cannot work on it."""
 
@@ -72,6 +118,8 @@ class Outcome:
     """Ground truth: the square under the palm's contact, else the finger's (observers only)."""
     measured: HandState
     """Ground truth: the discrete state nearest the measured palm pose (for checking only)."""
+    palm_position: np.ndarray | None = None
+    """The palm's centre in the world frame, metres (not object-centred: for the control feed)."""
 
 
 @dataclasses.dataclass
@@ -116,7 +164,13 @@ def _slices(model: mujoco.MjModel) -> dict[str, slice]:
 class PhysicalHands:
     """A batch of hands; hand ``b`` explores a copy of ``box`` with landmark squares ``landmarks[b]``."""
 
-    def __init__(self, box: Box, landmarks: Sequence[Sequence[int]], config: PhysicsConfig | None = None):
+    def __init__(
+        self,
+        box: Box,
+        landmarks: Sequence[Sequence[int]],
+        config: PhysicsConfig | None = None,
+        placement: Placement | None = None,
+    ):
         self.box = box
         self.config = config = config or PhysicsConfig()
         cache: dict[tuple[int, ...], mujoco.MjModel] = {}
@@ -187,10 +241,22 @@ class PhysicalHands:
         self.frames: list[Frame] = []
         """The traced hand's motions since an observer last emptied the list."""
         self._scratch: dict[int, mujoco.MjData] = {}
+        self.placement = Placement()
+        """Where the object stands; the hands' poses are kept in the object's frame."""
+        self._object_body = m.body("object").id
+        if placement is not None:
+            self.set_placement(placement)
 
     @property
     def batch_size(self) -> int:
         return len(self.models)
+
+    def set_placement(self, placement: Placement) -> None:
+        """Stand the object at ``placement`` (place the hands again afterwards)."""
+        self.placement = placement
+        for m in {id(mm): mm for mm in self.models}.values():
+            m.body_pos[self._object_body] = placement.pos
+            m.body_quat[self._object_body] = placement.quat()
 
     # -- placing -----------------------------------------------------------------------------
 
@@ -221,12 +287,13 @@ class PhysicalHands:
             m = self.models[b]
             d = self._data[id(m)]
             mujoco.mj_resetData(m, d)
-            pos, quat, hinge = pose.pos - mc.press * pose.rot[:, 2], pose.quat(), pose.hinge
+            seen = self.placement.to_world(pose)
+            pos, quat, hinge = seen.pos - mc.press * seen.rot[:, 2], seen.quat(), pose.hinge
             if jitter is not None:
                 shift = jitter.uniform(-1, 1, size=2) * mc.jitter_position
-                pos = pos + pose.rot[:, 0] * shift[0] + pose.rot[:, 1] * shift[1]
+                pos = pos + seen.rot[:, 0] * shift[0] + seen.rot[:, 1] * shift[1]
                 turn = np.zeros(4)
-                mujoco.mju_axisAngle2Quat(turn, pose.rot[:, 2].copy(), jitter.uniform(-1, 1) * mc.jitter_rotation)
+                mujoco.mju_axisAngle2Quat(turn, seen.rot[:, 2].copy(), jitter.uniform(-1, 1) * mc.jitter_rotation)
                 mujoco.mju_mulQuat(quat, turn, quat.copy())
                 hinge = hinge + jitter.uniform(-1, 1) * mc.jitter_rotation
             d.qpos[self._root : self._root + 3] = pos
@@ -247,7 +314,8 @@ class PhysicalHands:
     def _hold(self, d: mujoco.MjData, pose: Pose) -> None:
         """Servo targets that hold ``pose``: the anchor on it, the palm pressed on, the finger resting."""
         mc = self.config.motion
-        d.mocap_pos[0], d.mocap_quat[0] = pose.pos, pose.quat()
+        seen = self.placement.to_world(pose)
+        d.mocap_pos[0], d.mocap_quat[0] = seen.pos, seen.quat()
         d.ctrl[:] = 0.0
         d.ctrl[2] = -mc.press
         d.ctrl[6] = pose.hinge + mc.finger_bias
@@ -265,8 +333,9 @@ class PhysicalHands:
             assert pose is not None, "place the hand before acting"
             ctrl[i, :, :7] = self._ctrl[a]
             ctrl[i, :, 6] += pose.hinge + mc.finger_bias
-            ctrl[i, :, 7:10] = pose.pos
-            ctrl[i, :, 10:14] = pose.quat()
+            seen = self.placement.to_world(pose)
+            ctrl[i, :, 7:10] = seen.pos
+            ctrl[i, :, 10:14] = seen.quat()
             ends.append(compose(pose, self._traj[a]))
         return ctrl, self._targets[actions], ends
 
@@ -411,7 +480,7 @@ class PhysicalHands:
     def pose_data(self, d: mujoco.MjData, state: HandState) -> None:
         """Set ``d`` (of this batch's models) to the nominal pose of ``state``, kinematics done."""
         m = self.models[0]
-        pose = nominal_pose(state, self.cell, self.pad_half)
+        pose = self.placement.to_world(nominal_pose(state, self.cell, self.pad_half))
         mujoco.mj_resetData(m, d)
         d.qpos[self._root : self._root + 3] = pose.pos
         d.qpos[self._root + 3 : self._root + 7] = pose.quat()
@@ -532,12 +601,13 @@ class PhysicalHands:
         for geom, touching in ((self._palm_geom, contacts[0]), (self._finger_geom, contacts[1])):
             mine = on_object & (pad == geom)
             if touching and mine.any():
-                location = self._square_at(np.asarray(con.pos)[mine].mean(axis=0))
+                location = self._square_at(self.placement.to_object(np.asarray(con.pos)[mine].mean(axis=0)))
                 if location is not None:
                     break
+        palm = d.site_xpos[self._palm_site].copy()
         measured = measured_state(
-            d.site_xpos[self._palm_site],
-            d.site_xmat[self._palm_site].reshape(3, 3),
+            self.placement.to_object(palm),
+            self.placement.rot.T @ d.site_xmat[self._palm_site].reshape(3, 3),
             float(d.qpos[self._bend]),
             self.cell,
             self.pad_half,
@@ -551,4 +621,5 @@ class PhysicalHands:
             landmarks=tuple(touched),
             location=location,
             measured=measured,
+            palm_position=palm,
         )

@@ -249,7 +249,9 @@ class Recorder:
 
     def _squares(self, box, landmarks, cell: float) -> None:
         rec = self.rec
-        outlines = [_square_outline(box, loc, cell) for loc in box.locations]
+        place = self.hands.placement
+        outlines = [place.rot @ _square_outline(box, loc, cell).T for loc in box.locations]
+        outlines = [(o + place.pos[:, None]).T for o in outlines]
         rec.log(
             "world/object/squares",
             rr.LineStrips3D(outlines, colors=[FACE_COLOURS[loc.face] for loc in box.locations], radii=0.0006),
@@ -264,29 +266,41 @@ class Recorder:
                 half[axis] = 0.0005
                 centres.append(np.array(loc.centre, dtype=np.float64) * cell / 2)
                 halves.append(half)
+            q = place.quat()  # w, x, y, z
             rec.log(
                 "world/object/landmarks",
-                rr.Boxes3D(centers=centres, half_sizes=halves, colors=(250, 170, 30), fill_mode="solid"),
+                rr.Boxes3D(
+                    centers=[place.rot @ c + place.pos for c in centres],
+                    half_sizes=halves,
+                    quaternions=[rr.Quaternion(xyzw=[q[1], q[2], q[3], q[0]])] * len(centres),
+                    colors=(250, 170, 30),
+                    fill_mode="solid",
+                ),
                 static=True,
             )
-        self._centres = np.array([loc.centre for loc in box.locations], dtype=np.float64) * cell / 2
+        centres = np.array([loc.centre for loc in box.locations], dtype=np.float64) * cell / 2
+        self._centres = centres @ place.rot.T + place.pos
         self._face_of = [loc.face for loc in box.locations]
 
     def _patches(self, obj, landmarks, cell: float) -> None:
         """A curved object's patch borders, coloured by the face each patch looks towards."""
-        fine = obj.mesh
+        fine, place = obj.mesh, self.hands.placement
         pairs = fine.face_adjacency
         border = obj.face_patch[pairs[:, 0]] != obj.face_patch[pairs[:, 1]]
-        edges = fine.vertices[fine.face_adjacency_edges[border]] * cell
+        edges = (fine.vertices * cell @ place.rot.T + place.pos)[fine.face_adjacency_edges[border]]
         colours = [FACE_COLOURS[obj.faces_of[p]] for p in obj.face_patch[pairs[border, 0]]]
         self.rec.log("world/object/squares", rr.LineStrips3D(edges, colors=colours, radii=0.0004), static=True)
         if len(landmarks):
             self.rec.log(
                 "world/object/landmarks",
-                rr.Points3D(obj.centres[np.asarray(landmarks, dtype=int)] * cell, colors=(250, 170, 30), radii=0.004),
+                rr.Points3D(
+                    (obj.centres[np.asarray(landmarks, dtype=int)] * cell) @ place.rot.T + place.pos,
+                    colors=(250, 170, 30),
+                    radii=0.004,
+                ),
                 static=True,
             )
-        self._centres = obj.centres * cell
+        self._centres = obj.centres * cell @ place.rot.T + place.pos
         self._face_of = list(obj.faces_of)
 
     def _buffer(self, name: str) -> _Columns:

@@ -50,8 +50,11 @@ def world_of(hand: str) -> str:
     return "table" if hand == "articulated" else "reference"
 
 
-def plan(scale: Scale) -> list[Run]:
+def plan(scale: Scale, learner: str = "msom") -> list[Run]:
+    """The sweep's runs; with another ``learner`` than the paper's MSOM, every run uses it (and
+    its name says so, so that its results never mix with the MSOM's in a resumed folder)."""
     seeds = list(range(scale.seeds))
+    tag = "" if learner == "msom" else f"-{learner}"
     runs = []
     for obj, hand, counts in EXPLORE:
         for k in counts:
@@ -64,8 +67,10 @@ def plan(scale: Scale) -> list[Run]:
                 "seeds": seeds,
                 "steps": scale.steps,
                 "heldout": scale.heldout,
+                "learner": learner,
             }
-            runs.append(Run(f"explore-{obj}-{hand}-k{k}", params, cost=scale.seeds * (scale.steps + scale.heldout)))
+            cost = scale.seeds * (scale.steps + scale.heldout)
+            runs.append(Run(f"explore-{obj}-{hand}-k{k}{tag}", params, cost=cost))
     for mode in MODES:
         for k in scale.reach_landmarks:
             params = {
@@ -78,10 +83,24 @@ def plan(scale: Scale) -> list[Run]:
                 "seeds": seeds,
                 "epochs": scale.epochs,
                 "representation_epochs": scale.representation_epochs,
+                "learner": learner,
             }
             per_epoch = 100 if mode == "paper" else 12  # attempts an epoch takes, about
-            runs.append(Run(f"reach-cube-{mode}-k{k}", params, cost=scale.seeds * scale.epochs * per_epoch / 40))
+            slower = 1 if learner == "msom" else 7  # stage 2 runs compiled for the MSOM only
+            cost = scale.seeds * scale.epochs * per_epoch / 40 * slower
+            runs.append(Run(f"reach-cube-{mode}-k{k}{tag}", params, cost=cost))
     return runs
+
+
+def learner_configs(params: dict, reach: bool) -> dict:
+    """The learner fields of a run's config: ``learner`` (default msom) and ``side`` (the map is
+    side x side units; the Hopfield learner gets as many units)."""
+    from learning.hopfield import HopfieldConfig
+    from learning.msom import MSOMConfig
+
+    side = int(params.get("side", 10))
+    msom = MSOMConfig(side=side, decay_steps=2_500) if reach else MSOMConfig(side=side)
+    return {"learner": params.get("learner", "msom"), "msom": msom, "hopfield": HopfieldConfig(units=side * side)}
 
 
 def execute(params: dict) -> dict:
@@ -104,14 +123,19 @@ def execute(params: dict) -> dict:
         from learning.explore import ExploreConfig, explore
         from learning.report import explore_summary
 
-        config = ExploreConfig(steps=params["steps"], heldout_steps=params["heldout"])
+        config = ExploreConfig(
+            steps=params["steps"], heldout_steps=params["heldout"], **learner_configs(params, reach=False)
+        )
         summary = explore_summary(explore(make_world, params["seeds"], config), context)
     else:
         from learning.reach import ReachConfig, random_walk_with_memory, reach
         from learning.report import reach_summary, reach_windows
 
         config = ReachConfig(
-            epochs=params["epochs"], representation_epochs=params.get("representation_epochs", 50), mode=params["mode"]
+            epochs=params["epochs"],
+            representation_epochs=params.get("representation_epochs", 50),
+            mode=params["mode"],
+            **learner_configs(params, reach=True),
         )
         result = reach(make_world, params["seeds"], config)
         walk = world_factory(box, "articulated", params["world"], 0)

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from learning.generator import GeneratorConfig
+from learning.hopfield import HopfieldConfig
 from learning.msom import MSOMConfig
 from learning.reach import ReachConfig, ReachState, build_frozen
 
@@ -40,10 +41,7 @@ def save(state: ReachState, world, directory: Path, context: dict) -> None:
     """Write ``state`` (and the world's snapshot) to ``directory``; ``context`` is kept as is."""
     directory.mkdir(parents=True, exist_ok=True)
     arrays = {
-        "msom_w": state.msom.w,
-        "msom_c": state.msom.c,
-        "msom_context": state.msom.context,
-        "msom_t": state.msom.t,
+        **{f"{state.config.learner}_{k}": v for k, v in state.msom.arrays().items()},
         "pattern": state.pattern,
         "epoch": state.epoch,
         "attempts": state.attempts,
@@ -92,6 +90,8 @@ def read_meta(directory: Path) -> dict:
 def config_of(meta: dict) -> ReachConfig:
     c = dict(meta["config"])
     c["msom"] = MSOMConfig(**c["msom"])
+    if "hopfield" in c:
+        c["hopfield"] = HopfieldConfig(**c["hopfield"])
     c["generator"] = GeneratorConfig(**c["generator"])
     return ReachConfig(**c)
 
@@ -111,8 +111,11 @@ def load_into(state: ReachState, world, directory: Path) -> None:
     try:
         with np.load(io.BytesIO(blob), allow_pickle=False) as data:
             arrays = {k: data[k] for k in data.files}
-        for name in ("w", "c", "context", "t"):
-            getattr(state.msom, name)[...] = arrays[f"msom_{name}"]
+        prefix = f"{state.config.learner}_"
+        mine = {k.removeprefix(prefix): v for k, v in arrays.items() if k.startswith(prefix)}
+        if set(mine) != set(state.msom.arrays()):
+            raise BadCheckpoint(f"{path}: no {state.config.learner} learner in this checkpoint")
+        state.msom.load(mine)
         for name in ("pattern", "epoch", "attempts", "reward", "tried", "history_attempts", "history_reward"):
             current = getattr(state, name)
             if arrays[name].shape != current.shape:

@@ -17,8 +17,10 @@ import numpy as np
 
 from haptics.world import NoActionAllowed, World
 from learning.generator import ActionGenerator, GeneratorConfig
+from learning.hopfield import HopfieldConfig
+from learning.learner import LEARNERS, SequenceLearner, make_learner
 from learning.metrics import HitMap, Levels, chance, expected_geodesic, symmetry_ceiling, top_h_hit
-from learning.msom import MergeSOM, MSOMConfig
+from learning.msom import MSOMConfig
 from learning.seeding import Streams, streams
 
 Progress = Callable[[int], None]
@@ -73,8 +75,13 @@ class ExploreConfig:
     """h of the top-h P_max reported beside P_max."""
     msom: MSOMConfig = dataclasses.field(default_factory=MSOMConfig)
     generator: GeneratorConfig = dataclasses.field(default_factory=GeneratorConfig)
+    learner: str = "msom"
+    """The sequence learner: ``msom`` (the paper's) or ``hopfield`` (``learning.hopfield``)."""
+    hopfield: HopfieldConfig = dataclasses.field(default_factory=HopfieldConfig)
 
     def __post_init__(self) -> None:
+        if self.learner not in LEARNERS:
+            raise BadConfig(f"unknown learner {self.learner!r}; learners are {', '.join(LEARNERS)}")
         if self.steps < 1:
             raise BadConfig(f"steps must be at least 1, got {self.steps}")
         if self.window < 1:
@@ -147,7 +154,7 @@ def sample_untried(
 
 def _run_phase(
     world: World,
-    msom: MergeSOM,
+    msom: SequenceLearner,
     generator: ActionGenerator,
     hits: HitMap,
     steps: int,
@@ -242,10 +249,13 @@ def explore(
     config: ExploreConfig,
     progress: Progress | None = None,
     observer: Observer | None = None,
+    before_heldout: Callable[[World], None] | None = None,
 ) -> ExploreResult:
     """Explore with one hand per seed; ``make_world`` is given each seed's landmark stream.
 
-    ``observer.explore_step`` sees every step once it is scored (it cannot change the run)."""
+    ``observer.explore_step`` sees every step once it is scored (it cannot change the run).
+    ``before_heldout(world)`` is called once learning has stopped, before the held-out
+    phase's reset: an experiment's chance to change the world (stand the object elsewhere)."""
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise BadConfig("need at least one seed")
@@ -253,7 +263,9 @@ def explore(
     world = make_world([r.landmarks for r in rng])
     if world.batch_size != len(seeds):
         raise BadConfig(f"the world holds {world.batch_size} hands for {len(seeds)} seeds")
-    msom = MergeSOM(config.msom, world.input_size, [r.msom for r in rng])
+    msom = make_learner(
+        config.learner, config.msom, config.hopfield, world.input_size, len(world.action_names), [r.msom for r in rng]
+    )
     generator = ActionGenerator(
         config.generator, msom.pattern_size, len(world.action_names), [r.generator_seed for r in rng]
     )
@@ -268,6 +280,8 @@ def explore(
     if config.heldout_steps:
         msom.learning = generator.learning = False
         hits.frozen = True
+        if before_heldout is not None:
+            before_heldout(world)
         world.reset("random", [r.heldout for r in rng])
         rngs = [r.heldout for r in rng]
         held = _run_phase(

@@ -133,6 +133,17 @@ class MergeSOM:
         self.context[active] = merged[active]
         return pattern, winner
 
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Everything that changes while it learns (for checkpoints)."""
+        return {"w": self.w, "c": self.c, "context": self.context, "t": self.t}
+
+    def load(self, arrays: dict[str, np.ndarray]) -> None:
+        for name, value in arrays.items():
+            current = getattr(self, name)
+            if value.shape != current.shape:
+                raise ValueError(f"msom '{name}' has shape {value.shape}, expected {current.shape}")
+            current[...] = value
+
 
 class FrozenMSOM:
     """A trained MergeSOM that no longer learns, answering from a cache.

@@ -20,6 +20,8 @@ from haptics.world import World
 from learning import fused
 from learning.explore import Progress, sample_untried
 from learning.generator import ActionGenerator, GeneratorConfig
+from learning.hopfield import HopfieldConfig
+from learning.learner import LEARNERS, SequenceLearner, make_learner
 from learning.mlp import BatchedMLP
 from learning.msom import FrozenMSOM, MergeSOM, MSOMConfig
 from learning.seeding import streams
@@ -66,8 +68,13 @@ class ReachConfig:
     msom: MSOMConfig = dataclasses.field(default_factory=lambda: MSOMConfig(decay_steps=2_500))
     """The MSOM; its schedule decays over about the executed steps of stage 1."""
     generator: GeneratorConfig = dataclasses.field(default_factory=GeneratorConfig)
+    learner: str = "msom"
+    """The sequence learner (``learning.learner.LEARNERS``); stage 2 runs compiled for the MSOM only."""
+    hopfield: HopfieldConfig = dataclasses.field(default_factory=HopfieldConfig)
 
     def __post_init__(self) -> None:
+        if self.learner not in LEARNERS:
+            raise BadReachConfig(f"unknown learner {self.learner!r}; learners are {', '.join(LEARNERS)}")
         if self.mode not in MODES:
             raise BadReachConfig(f"unknown mode {self.mode!r}; modes are {', '.join(MODES)}")
         if self.epochs < 1:
@@ -119,7 +126,8 @@ class ReachState:
 
     config: ReachConfig
     seeds: list[int]
-    msom: MergeSOM
+    msom: SequenceLearner
+    """The sequence learner (the MSOM unless ``config.learner`` says otherwise)."""
     generator: ActionGenerator
     actor: BatchedMLP
     critic: BatchedMLP
@@ -155,7 +163,7 @@ class ReachState:
 def new_state(world: World, seeds: Sequence[int], config: ReachConfig) -> ReachState:
     rng = [streams(int(s)) for s in seeds]
     n_a, batch = len(world.action_names), world.batch_size
-    msom = MergeSOM(config.msom, world.input_size, [r.msom for r in rng])
+    msom = make_learner(config.learner, config.msom, config.hopfield, world.input_size, n_a, [r.msom for r in rng])
     n = msom.pattern_size
     net_seeds = [r.network_seed for r in rng]
     return ReachState(
@@ -254,11 +262,35 @@ def build_frozen(state: ReachState) -> None:
         sub.w1, sub.b1, sub.w2, sub.b2 = gen32.w1[rows], gen32.b1[rows], gen32.w2[rows], gen32.b2[rows]
         return torch.sigmoid(sub.forward(torch.from_numpy(patterns).to(NET_DTYPE))[1]).numpy()
 
-    state.cache = FrozenMSOM(state.msom, generator_output, gen.sizes[2], dtype=np.float32)
+    if isinstance(state.msom, MergeSOM):
+        state.cache = FrozenMSOM(state.msom, generator_output, gen.sizes[2], dtype=np.float32)
+    else:
+        state.cache = FrozenLearner(state.msom, generator_output)
     rows = np.arange(state.msom.batch_size)
     state.start_g = generator_output(rows, state.msom.initial_pattern())
     state.g = state.start_g.copy()  # every hand is at an epoch start when stage 1 ends
     state.frozen = True
+
+
+class FrozenLearner:
+    """A frozen learner other than the MSOM, with ``FrozenMSOM``'s interface and no cache: its
+    next pattern depends on its whole activity, not on a previous winner, so it is computed."""
+
+    def __init__(self, learner: SequenceLearner, extra):
+        self.learner = learner
+        self._extra = extra
+        self.previous = np.full(learner.batch_size, -1, dtype=np.int64)
+        """Each hand's previous winner (kept for checkpoints; the learner holds its own state)."""
+
+    def reset(self, rows: np.ndarray) -> None:
+        self.previous[rows] = -1
+        self.learner.reset_context(rows)
+
+    def step(self, x: np.ndarray, rows: np.ndarray):
+        idx = np.flatnonzero(rows)
+        patterns, winners = self.learner.step(x, active=rows)
+        self.previous[idx] = winners[idx]
+        return idx, patterns[idx].astype(np.float32), winners[idx], self._extra(idx, patterns[idx].astype(np.float32))
 
 
 def td_error(r: torch.Tensor, v_now: torch.Tensor, v_next: torch.Tensor, terminal: torch.Tensor, gamma: float):
@@ -341,11 +373,13 @@ def run(
                 freeze(state)
                 continue
         elif (state.epoch < cfg.epochs).any():
-            if compiled is not False and fused.usable(world):
+            if compiled is not False and fused.usable(world) and isinstance(state.msom, MergeSOM):
                 fused.run_stage2(state, world, goal, progress=progress, checkpoint=checkpoint, stop=stop)
                 break
             if compiled:
-                raise RuntimeError("the compiled stage-2 loop cannot run here (not a table world, or no compiler)")
+                raise RuntimeError(
+                    "the compiled stage-2 loop cannot run here (not a table world, not the MSOM, or no compiler)"
+                )
             stage2_step(state, world, goal)
         else:
             break

@@ -61,7 +61,11 @@ def explore_summary(result: ExploreResult, context: dict) -> dict:
     summary["first_try_allowed"] = online["first_try_allowed"]
     summary["held_out"] = None if result.held_out is None else _phase(result.held_out)
     summary["seeds"] = result.seeds
-    summary["mode"] = "paper"
+    learner = result.config.learner
+    summary["mode"] = "paper" if learner == "msom" and result.config.msom.side == 10 else "improved"
+    if context.get("frame") == "world":
+        summary["mode"] = "control"  # x(t) carries world-frame positions: not the model
+    summary["learner"] = learner
     summary["config"] = {**context, **dataclasses.asdict(result.config)}
     summary["versions"] = versions()
     return summary
@@ -76,6 +80,30 @@ def _cell(stat: dict | None) -> str:
     return f"{stat['mean']:.3f} [{lo:.3f}, {hi:.3f}]"
 
 
+def _posed(cfg: dict) -> str:
+    """The object's poses and x(t)'s frame, when they are not the defaults."""
+    out = ""
+    if cfg.get("frame") == "world":
+        out += "; x(t) + world-frame palm position"
+    if cfg.get("object_pose"):
+        out += f"; object at {cfg['object_pose']}"
+    if cfg.get("heldout_pose"):
+        out += f"; held out at {cfg['heldout_pose']}"
+    return out
+
+
+def _learner(cfg: dict) -> str:
+    """E.g. ``msom learner, 100 units``."""
+    name = cfg.get("learner", "msom")
+    if name == "hopfield" and "hopfield" in cfg:
+        units = cfg["hopfield"]["units"]
+    elif name == "msom" and "msom" in cfg:
+        units = cfg["msom"]["side"] ** 2
+    else:
+        units = cfg.get("map_side", 10) ** 2
+    return f"{name} learner, {units} units"
+
+
 def explore_table(summary: dict) -> str:
     """A readable table of an ``explore_summary``."""
     cfg = summary["config"]
@@ -83,7 +111,7 @@ def explore_table(summary: dict) -> str:
     held = summary["held_out"]
     head = (
         f"{cfg['object']} ({cfg['locations']} locations), {cfg['hand']} hand, {cfg['landmarks']} landmarks, "
-        f"{cfg['world']} world, {summary['mode']} mode\n"
+        f"{cfg['world']} world, {summary['mode']} mode ({_learner(cfg)}){_posed(cfg)}\n"
         f"{len(seeds)} seed{'s' if len(seeds) != 1 else ''} ({seeds[0]}..{seeds[-1]}), {cfg['steps']} steps, "
         f"window {cfg['window']}, held-out {cfg['heldout_steps']} steps; mean [95 % CI]\n"
     )
@@ -166,7 +194,7 @@ def reach_table(summary: dict) -> str:
     cfg = summary["config"]
     lo, hi = summary["tested_epochs"]
     lines = [
-        f"{cfg['object']}, {cfg['world']} world, {cfg['landmarks']} landmarks, {cfg['mode']} mode, "
+        f"{cfg['object']}, {cfg['world']} world, {cfg['landmarks']} landmarks, {cfg['mode']} mode ({_learner(cfg)}), "
         f"{len(cfg['seeds'])} seeds x {cfg['epochs']} epochs",
         f"median attempts per epoch (mean of the last {summary['final_window']} epochs' medians over seeds):",
         f"  model     {f['model']:7.2f}   (paper {paper['model']})",

@@ -2,6 +2,7 @@
 path against the plain autograd loop, reproducibility and resuming."""
 
 import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -13,6 +14,7 @@ from haptics.reference import reference_world
 from haptics.world import Percept
 from learning import checkpoint as ckpt
 from learning import fused
+from learning.hopfield import HopfieldSequence
 from learning.mlp import BatchedMLP
 from learning.reach import (
     BadReachConfig,
@@ -286,3 +288,36 @@ def test_the_literal_reading_caps_every_action_below_a_quarter():
         assert abs(float(logit.sum()) - 1.0) < 1e-9
 
     check()
+
+
+@pytest.mark.parametrize("stage", [1, 2])
+def test_a_hopfield_run_resumes_to_the_same_result(tmp_path, stage):
+    """The learner interface carries through goal-oriented learning and its checkpoints."""
+    seeds = [0, 1]
+    cfg = ReachConfig(epochs=10, representation_epochs=4, max_attempts=30, learner="hopfield", mode="improved")
+    world = cube_world(seeds)
+    world.reset("rl")
+    whole = run(new_state(world, seeds, cfg), world)  # stage 2 on the torch path: no compiled MSOM loop
+
+    world = cube_world(seeds)
+    world.reset("rl")
+    state = new_state(world, seeds, cfg)
+    steps = [0]
+
+    def stop():
+        steps[0] += 1
+        return steps[0] >= 40 if stage == 1 else state.frozen and state.epoch.min() >= 6
+
+    run(state, world, stop=stop)
+    assert state.frozen == (stage == 2)
+    ckpt.save(state, world, tmp_path, {"note": "test"})
+    world2 = cube_world(seeds)
+    resumed_state = new_state(world2, seeds, ckpt.config_of(ckpt.read_meta(tmp_path)))
+    assert isinstance(resumed_state.msom, HopfieldSequence)
+    ckpt.load_into(resumed_state, world2, tmp_path)
+    resumed = run(resumed_state, world2)
+    np.testing.assert_array_equal(whole.attempts, resumed.attempts)
+    # A checkpoint of one learner does not load into the other.
+    msom_state = new_state(cube_world(seeds), seeds, dataclasses.replace(cfg, learner="msom"))
+    with pytest.raises(ckpt.BadCheckpoint, match="no msom learner"):
+        ckpt.load_into(msom_state, cube_world(seeds), tmp_path)
