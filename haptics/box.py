@@ -126,6 +126,11 @@ class Box:
         return "x".join(str(s) for s in self.size)
 
     @property
+    def names(self) -> tuple[str, ...]:
+        """Each location's readable name, by id."""
+        return tuple(loc.name for loc in self.locations)
+
+    @property
     def n_locations(self) -> int:
         return len(self.locations)
 

@@ -23,10 +23,11 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from haptics import actions as act
 from haptics.motion import Pose
-from haptics.mujoco_world import FRAMES, WORLD_CELLS, percept
+from haptics.mujoco_world import percept, world_frame_bits
 from haptics.patches import SHARP_ANGLE, PatchedMesh
 from haptics.physics import CONTACT_TOLERANCE, PhysicalHands, PhysicsConfig, PhysicsStats, Placement
-from haptics.world import Percept, Start, Surface
+from haptics.reference import HandsWorld, box_surface
+from haptics.world import Percept, Start
 
 WALK_STEPS = 10
 """Projected steps of a one-cell walk over the surface."""
@@ -161,7 +162,7 @@ def _orthonormal(rot: np.ndarray) -> np.ndarray:
     return u @ vt
 
 
-class CurvedWorld:
+class CurvedWorld(HandsWorld):
     """A batch of physical hands on a curved object; implements ``haptics.world.World``.
 
     x(t) is laid out as on the boxes (MODEL.md section 4): the slip event one-hot, the bent
@@ -176,45 +177,12 @@ class CurvedWorld:
         placement: Placement | None = None,
         frame: str = "object",
     ):
-        from haptics.reference import check_landmarks
-
-        if frame not in FRAMES:
-            raise ValueError(f"unknown frame {frame!r}; frames are {', '.join(FRAMES)}")
-        self.box = obj  # the recorder and the commands call the object ``box`` on every world
-        self._landmarks = check_landmarks(obj, landmarks)
-        self.hands = SurfaceHands(obj, [lm.tolist() for lm in self._landmarks], config, placement)
-        self._n_actions = len(act.ARTICULATED)
+        frame_bits = world_frame_bits(frame)
+        super().__init__(obj, landmarks, act.ARTICULATED.names, 3, lambda lm: box_surface(obj, lm))
         self.frame = frame
-        self._input_size = self._n_actions + 3 + len(self._landmarks[0]) + (3 * WORLD_CELLS if frame == "world" else 0)
-        orbits: dict[tuple[int, ...], np.ndarray] = {}
-        for lm in self._landmarks:
-            key = tuple(lm.tolist())
-            if key not in orbits:
-                orbits[key] = obj.symmetry_orbits(key)
-        self._surface = Surface(
-            names=obj.names, geodesic=obj.geodesic(), orbits=[orbits[tuple(lm.tolist())] for lm in self._landmarks]
-        )
+        self._input_size += frame_bits
+        self.hands = SurfaceHands(obj, [lm.tolist() for lm in self._landmarks], config, placement)
         self._location = np.zeros(self.batch_size, dtype=np.int64)
-
-    @property
-    def action_names(self) -> tuple[str, ...]:
-        return act.ARTICULATED.names
-
-    @property
-    def input_size(self) -> int:
-        return self._input_size
-
-    @property
-    def batch_size(self) -> int:
-        return len(self._landmarks)
-
-    @property
-    def surface(self) -> Surface:
-        return self._surface
-
-    @property
-    def landmarks(self) -> list[np.ndarray]:
-        return self._landmarks
 
     @property
     def stats(self) -> PhysicsStats:
@@ -245,10 +213,7 @@ class CurvedWorld:
             self._location[b] = placed.location if placed.location is not None else patch
 
     def step(self, actions: np.ndarray, active: np.ndarray | None = None) -> Percept:
-        actions = np.asarray(actions, dtype=np.int64)
-        if actions.shape != (self.batch_size,) or actions.min() < 0 or actions.max() >= self._n_actions:
-            raise ValueError(f"actions must be {self.batch_size} ids in 0..{self._n_actions - 1}")
-        outcomes = self.hands.act(actions, active)
+        outcomes = self.hands.act(self._checked(actions), active)
         return percept(outcomes, self._n_actions, self._input_size, self._location, self.hands.cell, self.frame)
 
     def set_placement(self, placement: Placement) -> None:

@@ -27,6 +27,13 @@ WORLD_CELLS = 20
 origin: +-0.5 m) the palm's centre is in, one-hot (60 bits)."""
 
 
+def world_frame_bits(frame: str) -> int:
+    """Entries x(t) gains in ``frame`` (one of ``FRAMES``)."""
+    if frame not in FRAMES:
+        raise ValueError(f"unknown frame {frame!r}; frames are {', '.join(FRAMES)}")
+    return 3 * WORLD_CELLS if frame == "world" else 0
+
+
 class MuJoCoWorld(BoxWorld):
     """A batch of physical palm/finger hands; implements ``haptics.world.World``."""
 
@@ -38,14 +45,12 @@ class MuJoCoWorld(BoxWorld):
         placement: Placement | None = None,
         frame: str = "object",
     ):
-        if frame not in FRAMES:
-            raise ValueError(f"unknown frame {frame!r}; frames are {', '.join(FRAMES)}")
+        frame_bits = world_frame_bits(frame)
         super().__init__(box, landmarks, compile_rules(ArticulatedRules(box)), state_bits=3)
+        self.frame = frame
+        self._input_size += frame_bits
         self.hands = PhysicalHands(box, [lm.tolist() for lm in self._landmarks], config, placement)
         self._location = np.zeros(self.batch_size, dtype=np.int64)
-        self.frame = frame
-        if frame == "world":
-            self._input_size += 3 * WORLD_CELLS
 
     def set_placement(self, placement: Placement) -> None:
         """Stand the object elsewhere (reset the hands afterwards)."""

@@ -12,15 +12,16 @@ from haptics.table import REFUSED, TransitionTable, compile_rules
 from haptics.world import Automaton, Percept, Start, Surface
 
 
-def box_surface(box: Box, landmarks: Sequence[np.ndarray]) -> Surface:
-    """The metrics' view of a box: location names, geodesic distances, each hand's orbits."""
+def box_surface(box, landmarks: Sequence[np.ndarray]) -> Surface:
+    """The metrics' view of an object (a box, a polycube, a curved ``PatchedMesh``): location
+    names, geodesic distances, each hand's symmetry orbits."""
     orbits: dict[tuple[int, ...], np.ndarray] = {}
     for lm in landmarks:
         key = tuple(int(x) for x in lm)
         if key not in orbits:
             orbits[key] = box.symmetry_orbits(key)
     return Surface(
-        names=tuple(loc.name for loc in box.locations),
+        names=box.names,
         geodesic=box.geodesic(),
         orbits=[orbits[tuple(int(x) for x in lm)] for lm in landmarks],
     )
@@ -41,22 +42,23 @@ def check_landmarks(box: Box, landmarks: Sequence[np.ndarray]) -> list[np.ndarra
     return out
 
 
-class BoxWorld:
-    """What every world on a box shares: each hand's landmarks, the metrics' surface, the layout
-    of x(t) (one-hot action ++ state bits ++ landmark bits), and the checks of its inputs."""
+class HandsWorld:
+    """What every world shares: each hand's landmarks, the metrics' surface, the layout of x(t)
+    (one-hot event ++ state bits ++ landmark bits), and the checks of its inputs."""
 
-    def __init__(self, box: Box, landmarks: Sequence[np.ndarray], table: TransitionTable, state_bits: int):
+    def __init__(self, box, landmarks: Sequence[np.ndarray], actions: tuple[str, ...], state_bits: int, surface):
+        """``surface(landmarks)`` gives the metrics' ``Surface`` for the checked landmark sets."""
         self.box = box
-        self.table = table
         self._landmarks = check_landmarks(box, landmarks)
         self.n_landmarks = len(self._landmarks[0])
-        self._n_actions = len(table.actions)
+        self._actions = tuple(actions)
+        self._n_actions = len(actions)
         self._input_size = self._n_actions + state_bits + self.n_landmarks
-        self._surface = box_surface(box, self._landmarks)
+        self._surface = surface(self._landmarks)
 
     @property
     def action_names(self) -> tuple[str, ...]:
-        return self.table.actions.names
+        return self._actions
 
     @property
     def input_size(self) -> int:
@@ -74,6 +76,22 @@ class BoxWorld:
     def landmarks(self) -> list[np.ndarray]:
         return list(self._landmarks)
 
+    def _checked(self, actions: np.ndarray) -> np.ndarray:
+        actions = np.asarray(actions, dtype=np.int64)
+        if actions.shape != (self.batch_size,):
+            raise ValueError(f"expected {self.batch_size} actions, got shape {actions.shape}")
+        if actions.min() < 0 or actions.max() >= self._n_actions:
+            raise ValueError(f"action indices must lie in 0..{self._n_actions - 1}")
+        return actions
+
+
+class BoxWorld(HandsWorld):
+    """A world on a box (or polycube) whose hands' states are those of a transition table."""
+
+    def __init__(self, box: Box, landmarks: Sequence[np.ndarray], table: TransitionTable, state_bits: int):
+        super().__init__(box, landmarks, table.actions.names, state_bits, lambda lm: box_surface(box, lm))
+        self.table = table
+
     def goal(self) -> int:
         return self.table.goal
 
@@ -89,14 +107,6 @@ class BoxWorld:
                 raise ValueError(f"a random start needs one generator per hand ({self.batch_size})")
             return which, np.array([rngs[b].integers(self.table.n_states) for b in which], dtype=np.int64)
         raise ValueError(f"unknown start {start!r}; use 'random' or 'rl'")
-
-    def _checked(self, actions: np.ndarray) -> np.ndarray:
-        actions = np.asarray(actions, dtype=np.int64)
-        if actions.shape != (self.batch_size,):
-            raise ValueError(f"expected {self.batch_size} actions, got shape {actions.shape}")
-        if actions.min() < 0 or actions.max() >= self._n_actions:
-            raise ValueError(f"action indices must lie in 0..{self._n_actions - 1}")
-        return actions
 
 
 class TableWorld(BoxWorld):

@@ -98,19 +98,9 @@ def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
 
     mesh = box_mesh(box, config.cell)
     spec.add_mesh(name="object", uservert=mesh.vertices.ravel().tolist(), userface=mesh.faces.ravel().tolist())
-    body = spec.worldbody.add_body(name="object")
     concave = isinstance(box, Polycube)
-    body.add_geom(
-        name="object",
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname="object",
-        rgba=[0.55, 0.6, 0.7, 1.0],
-        friction=[0.5, 0.005, 0.0001],
-        group=0,
-        # MuJoCo collides a mesh as its convex hull: a polycube collides as its cells instead
-        contype=0 if concave else 1,
-        conaffinity=0 if concave else 1,
-    )
+    # MuJoCo collides a mesh as its convex hull: a polycube collides as its cells instead
+    body = _object_body(spec, collides=not concave)
     if concave:
         half = config.cell / 2
         for i, c in enumerate(sorted(box.cells)):
@@ -143,6 +133,22 @@ def build_spec(box: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
     return spec
 
 
+def _object_body(spec: mujoco.MjSpec, collides: bool) -> mujoco.MjsBody:
+    """The object's body and its drawn mesh geom ``object`` (colliding, or drawn only)."""
+    body = spec.worldbody.add_body(name="object")
+    body.add_geom(
+        name="object",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname="object",
+        rgba=[0.55, 0.6, 0.7, 1.0],
+        friction=[0.5, 0.005, 0.0001],
+        group=0,
+        contype=int(collides),
+        conaffinity=int(collides),
+    )
+    return body
+
+
 def _curved_object(spec: mujoco.MjSpec, obj: PatchedMesh, landmarks: Sequence[int], config: SceneConfig) -> None:
     """A curved object: drawn as its mesh, collided as its convex parts, landmarks as patch hulls."""
     from haptics.convex import convex_parts
@@ -152,17 +158,7 @@ def _curved_object(spec: mujoco.MjSpec, obj: PatchedMesh, landmarks: Sequence[in
     spec.add_mesh(
         name="object", uservert=(obj.raw.vertices * cell).ravel().tolist(), userface=obj.raw.faces.ravel().tolist()
     )
-    body = spec.worldbody.add_body(name="object")
-    body.add_geom(
-        name="object",
-        type=mujoco.mjtGeom.mjGEOM_MESH,
-        meshname="object",
-        rgba=[0.55, 0.6, 0.7, 1.0],
-        friction=[0.5, 0.005, 0.0001],
-        group=0,
-        contype=1 if parts.convex else 0,
-        conaffinity=1 if parts.convex else 0,
-    )
+    body = _object_body(spec, collides=parts.convex)
     if not parts.convex:
         for i, (v, f) in enumerate(parts.parts):
             spec.add_mesh(name=f"object_part{i}", uservert=(v * cell).ravel().tolist(), userface=f.ravel().tolist())
