@@ -16,8 +16,9 @@ Keyword arguments (to ``gymnasium.make`` and to ``DmEnv``): ``object`` (``cube``
 count), ``seed`` (draws the landmarks; ``reset(seed=...)`` seeds the starts), ``observation``:
 ``"x"`` (the input vector x(t), MODEL.md section 4) or ``"msom"`` (the activity pattern of an
 MSOM trained by stage 1 of Algorithm 1 on this world and frozen: the s_r our actor-critic
-sees). An action is one of the hand's actions; a refused one leaves the observation as it
-was (as s_r in Algorithm 1) and says so in ``info["allowed"]``. ``info["location"]`` is the
+sees; ``learner="hopfield"`` trains the Hopfield learner in its place). An action is one of
+the hand's actions; a refused one leaves the observation as it was (as s_r in Algorithm 1)
+and says so in ``info["allowed"]``. ``info["location"]`` is the
 ground truth, for analysis only.
 
 ``render_mode="rgb_array"`` draws the hand on the object with MuJoCo's renderer, which needs
@@ -38,6 +39,7 @@ from haptics.box import BadObject, parse_object
 from haptics.patches import PatchedMesh
 from haptics.rules import HANDS
 from haptics.worlds import PHYSICAL_HANDS, WORLDS, world_factory
+from learning.learner import LEARNERS
 
 TASKS = ("reach", "explore")
 OBSERVATIONS = ("x", "msom")
@@ -71,6 +73,7 @@ class HapticTask:
         representation_epochs: int = 50,
         scale: float | None = None,
         units: str | None = None,
+        learner: str = "msom",
     ):
         from learning.seeding import streams
 
@@ -80,6 +83,7 @@ class HapticTask:
             ("world", world, WORLDS),
             ("hand", hand, HANDS),
             ("reward", reward, ("novelty", "none")),
+            ("learner", learner, LEARNERS),
         ):
             if value not in allowed:
                 raise BadEnvConfig(f"unknown {name} {value!r}; choose one of {', '.join(allowed)}")
@@ -104,17 +108,19 @@ class HapticTask:
         self.n_actions = len(self.world.action_names)
         self.msom = None
         if observation == "msom":
-            self.msom = self._representation(seed, representation_epochs)
+            self.msom = self._representation(seed, representation_epochs, learner)
         self.obs_size = self.world.input_size if self.msom is None else self.msom.pattern_size
         self._obs = np.zeros(self.obs_size, np.float32)
         self.steps = 0
         self.visited: set[int] = set()
 
-    def _representation(self, seed: int, epochs: int):
-        """Stage 1 of Algorithm 1 on this world: an MSOM (and generator) trained, then frozen."""
+    def _representation(self, seed: int, epochs: int, learner: str):
+        """Stage 1 of Algorithm 1 on this world: the learner (and generator) trained, then frozen."""
         from learning.reach import ReachConfig, freeze, new_state, stage1_step
 
-        config = ReachConfig(epochs=max(epochs, 1), representation_epochs=epochs, max_attempts=self.max_attempts)
+        config = ReachConfig(
+            epochs=max(epochs, 1), representation_epochs=epochs, max_attempts=self.max_attempts, learner=learner
+        )
         state = new_state(self.world, [seed], config)
         self.world.reset("rl")
         while state.epoch[0] < epochs:

@@ -30,6 +30,7 @@ CONFIGS = [
     {"world": "table", "landmarks": 4},
     {"world": "mujoco"},
     {"world": "reference", "observation": "msom", "landmarks": 4, "representation_epochs": 3},
+    {"world": "reference", "observation": "msom", "learner": "hopfield", "representation_epochs": 3},
 ]
 
 
