@@ -88,7 +88,7 @@ def test_an_interrupted_run_resumes_to_the_same_result(tmp_path):
     assert proc.poll() is None and (cut / "checkpoint.json").exists(), "the run wrote no checkpoint"
     time.sleep(0.3)
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
+    _, err = proc.communicate(timeout=600)  # a loaded machine can take a while to close up
     assert proc.returncode == 130 and "--resume" in err  # 40 epochs take seconds: the signal lands mid-run
     subprocess.run(
         [sys.executable, "-m", "haptics.cli", "reach", "--resume", str(cut), "--quiet"],

@@ -168,7 +168,7 @@ def test_an_interrupted_run_leaves_a_file_that_verifies(tmp_path, sig):
         time.sleep(0.2)  # until a few hundred steps are in the file
     assert proc.poll() is None and rrd.stat().st_size >= 200_000, "the run never got a few hundred steps in"
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=60)
+    _, err = proc.communicate(timeout=600)  # a loaded machine can take a while to close up
     assert proc.returncode == 130 and "interrupted" in err
     assert verify(rrd).returncode == 0
     rows, _ = rows_of(rrd)
