@@ -138,7 +138,7 @@ def plot(rows: list[dict], path: Path) -> None:
     ax = axes[0][-1]
     for units in sorted({r["units"] for r in rows if r["learner"] == "msom"}):
         mine = sorted(
-            (r for r in rows if r["object"] == "cube" and r["learner"] == "msom" and r["hand"] == "articulated"
+            (r for r in rows if r["object"] == "2x2x2" and r["learner"] == "msom" and r["hand"] == "articulated"
              and r["units"] == units),
             key=lambda r: r["landmarks"],
         )  # fmt: skip
