@@ -704,6 +704,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
     signal.signal(signal.SIGTERM, _terminate)  # ends a run as Ctrl-C does: files are closed whole
+    # A job started in the background by a non-interactive shell inherits SIGINT ignored, and
+    # Python then never raises KeyboardInterrupt; a run must stop cleanly on SIGINT all the same.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         return args.run(args)
     except (UsageError, BadTable, BadScene, HandTooLarge, BadCheckpoint) as e:
