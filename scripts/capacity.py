@@ -24,8 +24,6 @@ from haptics.reproduce import execute, world_of
 from learning.sweep import Run, run_sweep
 
 COUNTS = {"cube": (0, 4, 12, "all"), "cuboid": (0, 4, 12, "all")}
-PALM_COUNTS = (0, 4, "all")
-"""Landmark counts for the palm-only hand (12 left out to keep the sweep within an hour here)."""
 SIDES = (15, 20)
 """Map sides beyond the paper's 10 x 10 (the MSOM only, articulated hand, cube)."""
 SIDE_COUNTS = (4, "all")
@@ -54,7 +52,7 @@ def plan(seeds: int, steps: int, heldout: int) -> list[Run]:
     for obj, counts in COUNTS.items():
         for hand in ("articulated", "unarticulated"):
             for learner in ("msom", "hopfield"):
-                for k in counts if hand == "articulated" else PALM_COUNTS:
+                for k in counts:
                     add(obj, hand, learner, k)
     for side in SIDES:
         for k in SIDE_COUNTS:
