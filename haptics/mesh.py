@@ -308,9 +308,7 @@ def mesh_info(path: str | Path, scale: float | None = None, units: str | None = 
         locations=obj.n_locations,
     )
     if isinstance(obj, PatchedMesh):
-        from haptics.convex import convex_parts
-
-        parts = convex_parts(obj.raw)
+        parts = obj.collision_parts()
         sym = obj.symmetry()
         note = "a sphere: without landmarks every patch is one orbit" if sym.sphere else ""
         if not sym.sphere and sym.kept < sym.mesh_rotations:

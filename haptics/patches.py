@@ -125,6 +125,15 @@ class PatchedMesh:
             self._geodesic = scipy.sparse.csgraph.dijkstra(g.tocsr(), directed=False)
         return self._geodesic
 
+    def collision_parts(self):
+        """``haptics.convex.ConvexParts`` of the mesh, worked out (or read from the cache) once
+        per object: every scene built for it (one per landmark set) collides with the same parts."""
+        if not hasattr(self, "_parts"):
+            from haptics.convex import convex_parts
+
+            self._parts = convex_parts(self.raw)
+        return self._parts
+
     # -- symmetry ----------------------------------------------------------------------------
 
     def symmetry(self) -> Symmetry:

@@ -50,6 +50,26 @@ def world_of(hand: str) -> str:
     return "table" if hand == "articulated" else "reference"
 
 
+def explore_params(
+    obj: str, hand: str, k, seeds: list[int], steps: int, heldout: int, learner: str = "msom", side: int = 10
+) -> dict:
+    """The parameters ``execute`` takes for one exploration run (of 30 seeds, say)."""
+    params = {
+        "kind": "explore",
+        "object": obj,
+        "hand": hand,
+        "world": world_of(hand),
+        "landmarks": k,
+        "seeds": seeds,
+        "steps": steps,
+        "heldout": heldout,
+        "learner": learner,
+    }
+    if side != 10:
+        params["side"] = side
+    return params
+
+
 def plan(scale: Scale, learner: str = "msom") -> list[Run]:
     """The sweep's runs; with another ``learner`` than the paper's MSOM, every run uses it (and
     its name says so, so that its results never mix with the MSOM's in a resumed folder)."""
@@ -58,17 +78,7 @@ def plan(scale: Scale, learner: str = "msom") -> list[Run]:
     runs = []
     for obj, hand, counts in EXPLORE:
         for k in counts:
-            params = {
-                "kind": "explore",
-                "object": obj,
-                "hand": hand,
-                "world": world_of(hand),
-                "landmarks": k,
-                "seeds": seeds,
-                "steps": scale.steps,
-                "heldout": scale.heldout,
-                "learner": learner,
-            }
+            params = explore_params(obj, hand, k, seeds, scale.steps, scale.heldout, learner)
             cost = scale.seeds * (scale.steps + scale.heldout)
             runs.append(Run(f"explore-{obj}-{hand}-k{k}{tag}", params, cost=cost))
     for mode in MODES:

@@ -151,10 +151,8 @@ def _object_body(spec: mujoco.MjSpec, collides: bool) -> mujoco.MjsBody:
 
 def _curved_object(spec: mujoco.MjSpec, obj: PatchedMesh, landmarks: Sequence[int], config: SceneConfig) -> None:
     """A curved object: drawn as its mesh, collided as its convex parts, landmarks as patch hulls."""
-    from haptics.convex import convex_parts
-
     cell = config.cell
-    parts = convex_parts(obj.raw)
+    parts = obj.collision_parts()
     spec.add_mesh(
         name="object", uservert=(obj.raw.vertices * cell).ravel().tolist(), userface=obj.raw.faces.ravel().tolist()
     )

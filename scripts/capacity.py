@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from haptics.reproduce import execute, world_of
+from haptics.reproduce import execute, explore_params
 from learning.sweep import Run, run_sweep
 
 COUNTS = {"cube": (0, 4, 12, "all"), "cuboid": (0, 4, 12, "all")}
@@ -34,18 +34,7 @@ def plan(seeds: int, steps: int, heldout: int) -> list[Run]:
     runs = []
 
     def add(obj, hand, learner, k, side=10):
-        params = {
-            "kind": "explore",
-            "object": obj,
-            "hand": hand,
-            "world": world_of(hand),
-            "landmarks": k,
-            "seeds": list(range(seeds)),
-            "steps": steps,
-            "heldout": heldout,
-            "learner": learner,
-            "side": side,
-        }
+        params = explore_params(obj, hand, k, list(range(seeds)), steps, heldout, learner, side)
         cost = seeds * (steps + heldout) * (side / 10) ** 2
         runs.append(Run(f"{obj}-{hand}-{learner}-n{side}-k{k}", params, cost=cost))
 
