@@ -24,6 +24,7 @@ from haptics.scene import BadScene
 from haptics.table import compile_rules
 from haptics.worlds import PHYSICAL_HANDS, WORLDS, world_factory
 from learning.checkpoint import BadCheckpoint
+from learning.clone import CloneConfig
 from learning.hopfield import HopfieldConfig
 from learning.learner import LEARNERS
 
@@ -159,6 +160,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
             msom=MSOMConfig(nu=args.nu, side=args.map_side),
             learner=args.learner,
             hopfield=HopfieldConfig(units=args.map_side**2),
+            clone=CloneConfig(units=args.map_side**2),
         )
     except (BadConfig, ValueError) as e:
         raise UsageError(str(e)) from e
@@ -310,6 +312,7 @@ def cmd_reach(args: argparse.Namespace) -> int:
                 msom=MSOMConfig(side=args.map_side, decay_steps=2_500),
                 learner=args.learner,
                 hopfield=HopfieldConfig(units=args.map_side**2),
+                clone=CloneConfig(units=args.map_side**2),
             )
         except BadReachConfig as e:
             raise UsageError(str(e)) from e
@@ -589,7 +592,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--learner", default="msom", choices=LEARNERS, help="sequence learner (default msom)")
         if side:
             p.add_argument(
-                "--map-side", type=_positive, default=10, help="N: N x N MSOM units, or N^2 Hopfield units (default 10)"
+                "--map-side",
+                type=_positive,
+                default=None,
+                help="N: N x N MSOM units, or N^2 Hopfield units or clones (default 10; 20 for the clone HMM)",
             )
 
     def record(p: argparse.ArgumentParser) -> None:
@@ -693,6 +699,10 @@ THREADS_ENV = "HAPTICS_THREADS"
 threads cost more than they give (measured: 2000 steps x 3 seeds, 4.2 s on 1 thread, 5.6 s on 2)."""
 
 
+DEFAULT_SIDE = {"clone": 20}
+"""``--map-side`` when not given, by learner: the clone HMM needs about two clones per hand state."""
+
+
 def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt
 
@@ -700,6 +710,8 @@ def _terminate(signum, frame) -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if getattr(args, "map_side", 0) is None:  # each learner's own default size
+        args.map_side = DEFAULT_SIDE.get(args.learner, 10)
     import torch
 
     torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))

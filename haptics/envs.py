@@ -16,7 +16,7 @@ Keyword arguments (to ``gymnasium.make`` and to ``DmEnv``): ``object`` (``cube``
 count), ``seed`` (draws the landmarks; ``reset(seed=...)`` seeds the starts), ``observation``:
 ``"x"`` (the input vector x(t), MODEL.md section 4) or ``"msom"`` (the activity pattern of an
 MSOM trained by stage 1 of Algorithm 1 on this world and frozen: the s_r our actor-critic
-sees; ``learner="hopfield"`` trains the Hopfield learner in its place). An action is one of
+sees; ``learner="hopfield"`` or ``"clone"`` trains that learner in its place). An action is one of
 the hand's actions; a refused one leaves the observation as it was (as s_r in Algorithm 1)
 and says so in ``info["allowed"]``. ``info["location"]`` is the
 ground truth, for analysis only.

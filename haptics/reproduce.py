@@ -104,13 +104,20 @@ def plan(scale: Scale, learner: str = "msom") -> list[Run]:
 
 def learner_configs(params: dict, reach: bool) -> dict:
     """The learner fields of a run's config: ``learner`` (default msom) and ``side`` (the map is
-    side x side units; the Hopfield learner gets as many units)."""
+    side x side units; the Hopfield learner and the clone HMM get as many units)."""
+    from learning.clone import CloneConfig
     from learning.hopfield import HopfieldConfig
     from learning.msom import MSOMConfig
 
     side = int(params.get("side", 10))
     msom = MSOMConfig(side=side, decay_steps=2_500) if reach else MSOMConfig(side=side)
-    return {"learner": params.get("learner", "msom"), "msom": msom, "hopfield": HopfieldConfig(units=side * side)}
+    units = side * side
+    return {
+        "learner": params.get("learner", "msom"),
+        "msom": msom,
+        "hopfield": HopfieldConfig(units=units),
+        "clone": CloneConfig(units=units),
+    }
 
 
 def execute(params: dict) -> dict:

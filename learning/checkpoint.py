@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from learning.clone import CloneConfig
 from learning.generator import GeneratorConfig
 from learning.hopfield import HopfieldConfig
 from learning.msom import MSOMConfig
@@ -92,6 +93,8 @@ def config_of(meta: dict) -> ReachConfig:
     c["msom"] = MSOMConfig(**c["msom"])
     if "hopfield" in c:
         c["hopfield"] = HopfieldConfig(**c["hopfield"])
+    if "clone" in c:
+        c["clone"] = CloneConfig(**c["clone"])
     c["generator"] = GeneratorConfig(**c["generator"])
     return ReachConfig(**c)
 

@@ -16,6 +16,7 @@ from typing import Protocol
 import numpy as np
 
 from haptics.world import NoActionAllowed, World
+from learning.clone import CloneConfig
 from learning.generator import ActionGenerator, GeneratorConfig
 from learning.hopfield import HopfieldConfig
 from learning.learner import LEARNERS, SequenceLearner, make_learner
@@ -76,8 +77,10 @@ class ExploreConfig:
     msom: MSOMConfig = dataclasses.field(default_factory=MSOMConfig)
     generator: GeneratorConfig = dataclasses.field(default_factory=GeneratorConfig)
     learner: str = "msom"
-    """The sequence learner: ``msom`` (the paper's) or ``hopfield`` (``learning.hopfield``)."""
+    """The sequence learner: ``msom`` (the paper's), ``hopfield`` (``learning.hopfield``) or
+    ``clone`` (``learning.clone``)."""
     hopfield: HopfieldConfig = dataclasses.field(default_factory=HopfieldConfig)
+    clone: CloneConfig = dataclasses.field(default_factory=CloneConfig)
 
     def __post_init__(self) -> None:
         if self.learner not in LEARNERS:
@@ -264,7 +267,13 @@ def explore(
     if world.batch_size != len(seeds):
         raise BadConfig(f"the world holds {world.batch_size} hands for {len(seeds)} seeds")
     msom = make_learner(
-        config.learner, config.msom, config.hopfield, world.input_size, len(world.action_names), [r.msom for r in rng]
+        config.learner,
+        config.msom,
+        config.hopfield,
+        world.input_size,
+        len(world.action_names),
+        [r.msom for r in rng],
+        config.clone,
     )
     generator = ActionGenerator(
         config.generator, msom.pattern_size, len(world.action_names), [r.generator_seed for r in rng]

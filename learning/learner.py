@@ -1,8 +1,9 @@
 """The sequence-learner interface: what the generator, the actor-critic, the metrics and the
 recordings need of the model that turns the sequence of x(t) into an activity pattern.
 
-Two learners implement it: the paper's Merge SOM (``learning.msom.MergeSOM``) and a modern
-Hopfield sequence memory (``learning.hopfield.HopfieldSequence``). Both are batched over
+Three learners implement it: the paper's Merge SOM (``learning.msom.MergeSOM``), a modern
+Hopfield sequence memory (``learning.hopfield.HopfieldSequence``) and a clone-structured HMM
+(``learning.clone.CloneHMM``). All are batched over
 hands, give a pattern of a fixed size that sums to one, and a winner (its largest unit), and
 stop changing when ``learning`` is false.
 """
@@ -14,10 +15,11 @@ from typing import Protocol
 
 import numpy as np
 
+from learning.clone import CloneConfig, CloneHMM
 from learning.hopfield import HopfieldConfig, HopfieldSequence
 from learning.msom import MergeSOM, MSOMConfig
 
-LEARNERS = ("msom", "hopfield")
+LEARNERS = ("msom", "hopfield", "clone")
 """Learner names accepted on the command line."""
 
 
@@ -61,10 +63,13 @@ def make_learner(
     input_size: int,
     n_events: int,
     rngs: Sequence[np.random.Generator],
+    clone: CloneConfig | None = None,
 ) -> SequenceLearner:
     """The learner called ``name``; x(t) starts with ``n_events`` event entries."""
     if name == "msom":
         return MergeSOM(msom, input_size, rngs)
     if name == "hopfield":
         return HopfieldSequence(hopfield, input_size, n_events, rngs)
+    if name == "clone":
+        return CloneHMM(clone or CloneConfig(), input_size, n_events, rngs)
     raise ValueError(f"unknown learner {name!r}; learners are {', '.join(LEARNERS)}")

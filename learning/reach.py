@@ -18,6 +18,7 @@ import torch
 
 from haptics.world import World
 from learning import fused
+from learning.clone import CloneConfig
 from learning.explore import Progress, sample_untried
 from learning.generator import ActionGenerator, GeneratorConfig
 from learning.hopfield import HopfieldConfig
@@ -71,6 +72,7 @@ class ReachConfig:
     learner: str = "msom"
     """The sequence learner (``learning.learner.LEARNERS``); stage 2 runs compiled for the MSOM only."""
     hopfield: HopfieldConfig = dataclasses.field(default_factory=HopfieldConfig)
+    clone: CloneConfig = dataclasses.field(default_factory=CloneConfig)
 
     def __post_init__(self) -> None:
         if self.learner not in LEARNERS:
@@ -163,7 +165,9 @@ class ReachState:
 def new_state(world: World, seeds: Sequence[int], config: ReachConfig) -> ReachState:
     rng = [streams(int(s)) for s in seeds]
     n_a, batch = len(world.action_names), world.batch_size
-    msom = make_learner(config.learner, config.msom, config.hopfield, world.input_size, n_a, [r.msom for r in rng])
+    msom = make_learner(
+        config.learner, config.msom, config.hopfield, world.input_size, n_a, [r.msom for r in rng], config.clone
+    )
     n = msom.pattern_size
     net_seeds = [r.network_seed for r in rng]
     return ReachState(

@@ -95,8 +95,8 @@ def _posed(cfg: dict) -> str:
 def _learner(cfg: dict) -> str:
     """E.g. ``msom learner, 100 units``."""
     name = cfg.get("learner", "msom")
-    if name == "hopfield" and "hopfield" in cfg:
-        units = cfg["hopfield"]["units"]
+    if name in ("hopfield", "clone") and name in cfg:
+        units = cfg[name]["units"]
     elif name == "msom" and "msom" in cfg:
         units = cfg["msom"]["side"] ** 2
     else:

@@ -1,12 +1,12 @@
 """The capacity question (issue 9): held-out P_max against landmarks, as a fraction of the
-symmetry ceiling, for the MSOM and the Hopfield learner, both hands, cube and cuboid; and
-against the MSOM's map size on the cube.
+symmetry ceiling, for the MSOM, the Hopfield learner and the clone-structured HMM (400
+clones), both hands, cube and cuboid; and against the MSOM's map size on the cube.
 
 Runs go through the reproduction sweep's executor (resumable: a rerun reads finished runs
 back from OUT/runs), two at a time by default. Writes OUT/capacity.csv, OUT/capacity.md and
 OUT/capacity.png.
 
-    python scripts/capacity.py [OUT] [--seeds 30] [--steps 10000] [--workers 2]
+    python scripts/capacity.py [OUT] [--seeds 30] [--extra-seeds 10] [--steps 10000] [--workers 2]
 """
 
 from __future__ import annotations
@@ -27,22 +27,33 @@ COUNTS = {"cube": (0, 4, 12, "all"), "cuboid": (0, 4, 12, "all")}
 SIDES = (15, 20)
 """Map sides beyond the paper's 10 x 10 (the MSOM only, articulated hand, cube)."""
 SIDE_COUNTS = (4, "all")
+CLONE_SIDE = 20
+"""The clone HMM gets 20 x 20 = 400 clones: about twice the articulated hand's 192 states.
+It and the Hopfield memory of that size run ``--extra-seeds`` seeds (default 10): a clone run
+costs about 15 minutes per 30 seeds on this machine's two cores."""
 """Landmark counts of the map-size series (a 20 x 20 map costs four times a 10 x 10 one)."""
 
 
-def plan(seeds: int, steps: int, heldout: int) -> list[Run]:
+def plan(seeds: int, steps: int, heldout: int, extra_seeds: int = 10) -> list[Run]:
     runs = []
 
-    def add(obj, hand, learner, k, side=10):
-        params = explore_params(obj, hand, k, list(range(seeds)), steps, heldout, learner, side)
-        cost = seeds * (steps + heldout) * (side / 10) ** 2
-        runs.append(Run(f"{obj}-{hand}-{learner}-n{side}-k{k}", params, cost=cost))
+    def add(obj, hand, learner, k, side=10, n=seeds):
+        params = explore_params(obj, hand, k, list(range(n)), steps, heldout, learner, side)
+        cost = n * (steps + heldout) * (side / 10) ** 2
+        tag = "" if n == seeds else f"-s{n}"
+        runs.append(Run(f"{obj}-{hand}-{learner}-n{side}-k{k}{tag}", params, cost=cost))
 
     for obj, counts in COUNTS.items():
         for hand in ("articulated", "unarticulated"):
             for learner in ("msom", "hopfield"):
                 for k in counts:
                     add(obj, hand, learner, k)
+            for k in counts:
+                if k == 0 and obj == "cube":
+                    continue  # one orbit: the ceiling is chance, nothing to learn
+                add(obj, hand, "clone", k, CLONE_SIDE, extra_seeds)
+                if hand == "articulated" and k != 0:  # the Hopfield memory at the clone HMM's size
+                    add(obj, hand, "hopfield", k, CLONE_SIDE, extra_seeds)
     for side in SIDES:
         for k in SIDE_COUNTS:
             add("cube", "articulated", "msom", k, side)
@@ -62,7 +73,7 @@ def rows_of(results: dict[str, dict]) -> list[dict]:
                 "object": cfg["object"],
                 "hand": cfg["hand"],
                 "learner": cfg["learner"],
-                "units": cfg["msom"]["side"] ** 2 if cfg["learner"] == "msom" else cfg["hopfield"]["units"],
+                "units": cfg["msom"]["side"] ** 2 if cfg["learner"] == "msom" else cfg[cfg["learner"]]["units"],
                 "landmarks": cfg["landmarks"],
                 "locations": cfg["locations"],
                 "p_max": per_seed.mean(),
@@ -98,21 +109,26 @@ def plot(rows: list[dict], path: Path) -> None:
 
     objects = sorted({r["object"] for r in rows})
     fig, axes = plt.subplots(1, len(objects) + 1, figsize=(5 * (len(objects) + 1), 4), squeeze=False)
-    styles = {("msom", "articulated"): "C0-o", ("msom", "unarticulated"): "C0--s"}
-    styles |= {("hopfield", "articulated"): "C3-o", ("hopfield", "unarticulated"): "C3--s"}
+    clones = CLONE_SIDE**2
+    styles = {
+        ("msom", 100, "articulated"): "C0-o",
+        ("msom", 100, "unarticulated"): "C0--s",
+        ("hopfield", 100, "articulated"): "C3-o",
+        ("hopfield", 100, "unarticulated"): "C3--s",
+        ("hopfield", clones, "articulated"): "C1:^",
+        ("clone", clones, "articulated"): "C2-o",
+        ("clone", clones, "unarticulated"): "C2--s",
+    }
     for ax, obj in zip(axes[0], objects, strict=False):
-        for (learner, hand), style in styles.items():
-            mine = [
-                r
-                for r in rows
-                if r["object"] == obj and r["learner"] == learner and r["hand"] == hand and r["units"] == 100
-            ]
+        for (learner, units, hand), style in styles.items():
+            key = (obj, learner, units, hand)
+            mine = [r for r in rows if (r["object"], r["learner"], r["units"], r["hand"]) == key]
             mine.sort(key=lambda r: r["landmarks"])
             if mine:
                 x = [r["landmarks"] for r in mine]
                 y = [r["fraction"] for r in mine]
                 e = [1.96 * r["fraction_sd"] / np.sqrt(r["seeds"]) for r in mine]
-                ax.errorbar(x, y, yerr=e, fmt=style, label=f"{learner}, {hand}", capsize=3)
+                ax.errorbar(x, y, yerr=e, fmt=style, label=f"{learner} {units}, {hand}", capsize=3)
         ax.axhline(1.0, color="k", lw=0.8)
         ax.axhline(0.9, color="k", lw=0.8, ls=":", label="target 0.9")
         ax.set(
@@ -146,9 +162,10 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=30)
     p.add_argument("--steps", type=int, default=10_000)
     p.add_argument("--heldout", type=int, default=1_000)
+    p.add_argument("--extra-seeds", type=int, default=10, help="seeds of the clone HMM and Hopfield-400 rows")
     p.add_argument("--workers", type=int, default=2)
     args = p.parse_args(argv)
-    runs = plan(args.seeds, args.steps, args.heldout)
+    runs = plan(args.seeds, args.steps, args.heldout, args.extra_seeds)
     sweep = run_sweep(runs, execute, args.out / "runs", "local", args.workers, log=lambda m: print(m, flush=True))
     rows = rows_of(sweep.results)
     with open(args.out / "capacity.csv", "w", newline="") as f:

@@ -45,12 +45,14 @@ def budget_median(attempts: np.ndarray, budget: int, last: int) -> float:
 def ppo_attempts(seed: int, timesteps: int, landmarks: int) -> np.ndarray:
     import gymnasium as gym
     from stable_baselines3 import PPO
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.monitor import Monitor
 
     import haptics.envs  # noqa: F401 - registers the environments
 
     env = Monitor(gym.make("haptics/Reach-v0", observation="msom", seed=seed, landmarks=landmarks))
     model = PPO("MlpPolicy", env, seed=seed, gamma=0.95, n_steps=1024, batch_size=64, ent_coef=0.01, verbose=0)
+    model.set_logger(Logger(folder=None, output_formats=[]))  # the default makes an empty /tmp/SB3-* per run
     model.learn(total_timesteps=timesteps)
     return np.array(env.get_episode_lengths(), dtype=np.int64)
 

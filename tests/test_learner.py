@@ -8,6 +8,7 @@ import pytest
 from haptics.box import Box
 from haptics.mujoco_world import WORLD_CELLS, MuJoCoWorld
 from haptics.physics import Placement
+from learning.clone import CloneConfig, CloneHMM
 from learning.hopfield import HopfieldConfig, HopfieldSequence
 from learning.learner import LEARNERS, make_learner
 from learning.msom import MergeSOM, MSOMConfig
@@ -15,10 +16,13 @@ from learning.msom import MergeSOM, MSOMConfig
 M, EVENTS, B = 9, 4, 3
 
 
+CLONE = CloneConfig(units=100, first_fit=16, iterations=3)
+"""Fits at steps 16 and 32, so that the contract below sees refits."""
+
+
 def learner(name: str, seed: int = 0):
-    return make_learner(
-        name, MSOMConfig(), HopfieldConfig(), M, EVENTS, [np.random.default_rng(seed + b) for b in range(B)]
-    )
+    rngs = [np.random.default_rng(seed + b) for b in range(B)]
+    return make_learner(name, MSOMConfig(), HopfieldConfig(), M, EVENTS, rngs, CLONE)
 
 
 def inputs(rng, n):
@@ -30,6 +34,17 @@ def inputs(rng, n):
 
 def snapshot(lr):
     return {k: np.array(v, copy=True) for k, v in lr.arrays().items()}
+
+
+def same_row(before: np.ndarray, after: np.ndarray) -> bool:
+    """Row equality, where a ragged array (the clone HMM's kept sequences, padded with -1 to
+    the longest) may have grown for the other rows."""
+    if before.shape == after.shape:
+        return np.array_equal(before, after)
+    cut = tuple(slice(0, n) for n in before.shape)
+    rest = after.copy()
+    rest[cut] = -1
+    return np.array_equal(after[cut], before) and (rest == -1).all()
 
 
 @pytest.mark.parametrize("name", LEARNERS)
@@ -51,14 +66,14 @@ def test_the_learner_contract(name):
     a.step(xs[40], active=active)
     after = snapshot(a)
     for k in before:
-        assert np.array_equal(before[k][1], after[k][1]), k
+        assert same_row(before[k][1], after[k][1]), k
     # Frozen, nothing changes however long it runs.
     a.learning = False
     frozen = snapshot(a)
     for x in xs[41:]:
         a.step(x)
     for k, v in snapshot(a).items():
-        if k not in ("context", "p"):  # the running context / activity still follows the input
+        if k not in ("context", "p", "belief", "pattern"):  # the running context / activity follows the input
             assert np.array_equal(v, frozen[k]), k
     # A learner loaded from another's arrays answers as it does.
     c = learner(name, seed=7)
@@ -72,6 +87,7 @@ def test_the_learner_contract(name):
 
 def test_the_msom_is_the_paper_learner():
     assert isinstance(learner("msom"), MergeSOM) and isinstance(learner("hopfield"), HopfieldSequence)
+    assert isinstance(learner("clone"), CloneHMM)
     with pytest.raises(ValueError, match="unknown learner"):
         make_learner("lstm", MSOMConfig(), HopfieldConfig(), M, EVENTS, [np.random.default_rng(0)])
 
@@ -191,6 +207,11 @@ def test_explore_takes_the_learner_and_says_which():
     assert r.returncode == 0, r.stderr
     assert summary["learner"] == "hopfield" and summary["mode"] == "improved"
     assert summary["config"]["hopfield"]["units"] == 36
+    r, summary = cli("explore", "--learner", "clone", "--map-side", "10", "--steps", "60", "--heldout-steps", "20",
+                     "--window", "20", "--landmarks", "4", "--json", "--quiet")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert summary["learner"] == "clone" and summary["mode"] == "improved"
+    assert summary["config"]["clone"]["units"] == 100
 
 
 def test_a_held_out_phase_elsewhere_scores_as_at_home():

@@ -14,6 +14,7 @@ from haptics.reference import reference_world
 from haptics.world import Percept
 from learning import checkpoint as ckpt
 from learning import fused
+from learning.clone import CloneConfig, CloneHMM
 from learning.hopfield import HopfieldSequence
 from learning.mlp import BatchedMLP
 from learning.reach import (
@@ -290,11 +291,14 @@ def test_the_literal_reading_caps_every_action_below_a_quarter():
     check()
 
 
+@pytest.mark.parametrize("learner", ["hopfield", "clone"])
 @pytest.mark.parametrize("stage", [1, 2])
-def test_a_hopfield_run_resumes_to_the_same_result(tmp_path, stage):
-    """The learner interface carries through goal-oriented learning and its checkpoints."""
+def test_another_learners_run_resumes_to_the_same_result(tmp_path, stage, learner):
+    """The learner interface carries through goal-oriented learning and its checkpoints (the
+    clone HMM fits at 16 and 32 steps, on both sides of the stage-1 checkpoint)."""
     seeds = [0, 1]
-    cfg = ReachConfig(epochs=10, representation_epochs=4, max_attempts=30, learner="hopfield", mode="improved")
+    cfg = ReachConfig(epochs=10, representation_epochs=4, max_attempts=30, learner=learner, mode="improved",
+                      clone=CloneConfig(units=100, first_fit=16, iterations=3))  # fmt: skip
     world = cube_world(seeds)
     world.reset("rl")
     whole = run(new_state(world, seeds, cfg), world)  # stage 2 on the torch path: no compiled MSOM loop
@@ -313,7 +317,7 @@ def test_a_hopfield_run_resumes_to_the_same_result(tmp_path, stage):
     ckpt.save(state, world, tmp_path, {"note": "test"})
     world2 = cube_world(seeds)
     resumed_state = new_state(world2, seeds, ckpt.config_of(ckpt.read_meta(tmp_path)))
-    assert isinstance(resumed_state.msom, HopfieldSequence)
+    assert isinstance(resumed_state.msom, HopfieldSequence if learner == "hopfield" else CloneHMM)
     ckpt.load_into(resumed_state, world2, tmp_path)
     resumed = run(resumed_state, world2)
     np.testing.assert_array_equal(whole.attempts, resumed.attempts)
