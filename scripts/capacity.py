@@ -29,8 +29,9 @@ SIDES = (15, 20)
 SIDE_COUNTS = (4, "all")
 CLONE_SIDE = 20
 """The clone HMM gets 20 x 20 = 400 clones: about twice the articulated hand's 192 states.
-It and the Hopfield memory of that size run ``--extra-seeds`` seeds (default 10): a clone run
-costs about 15 minutes per 30 seeds on this machine's two cores."""
+On the articulated hand (the capacity question's) it runs all ``--seeds``; with the palm alone,
+and the Hopfield memory of its size, ``--extra-seeds`` (default 10): a run of 30 seeds costs
+5 to 25 minutes on one core here."""
 """Landmark counts of the map-size series (a 20 x 20 map costs four times a 10 x 10 one)."""
 
 
@@ -51,7 +52,7 @@ def plan(seeds: int, steps: int, heldout: int, extra_seeds: int = 10) -> list[Ru
             for k in counts:
                 if k == 0 and obj == "cube":
                     continue  # one orbit: the ceiling is chance, nothing to learn
-                add(obj, hand, "clone", k, CLONE_SIDE, extra_seeds)
+                add(obj, hand, "clone", k, CLONE_SIDE, seeds if hand == "articulated" else extra_seeds)
                 if hand == "articulated" and k != 0:  # the Hopfield memory at the clone HMM's size
                     add(obj, hand, "hopfield", k, CLONE_SIDE, extra_seeds)
     for side in SIDES:
@@ -162,7 +163,7 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=30)
     p.add_argument("--steps", type=int, default=10_000)
     p.add_argument("--heldout", type=int, default=1_000)
-    p.add_argument("--extra-seeds", type=int, default=10, help="seeds of the clone HMM and Hopfield-400 rows")
+    p.add_argument("--extra-seeds", type=int, default=10, help="seeds of the palm-alone clone and Hopfield-400 rows")
     p.add_argument("--workers", type=int, default=2)
     args = p.parse_args(argv)
     runs = plan(args.seeds, args.steps, args.heldout, args.extra_seeds)
