@@ -290,8 +290,7 @@ class CloneHMM:
         batch, n, a1 = self.batch_size, self.config.units, self.n_events + 1
         steps = max([len(f) for f in self.felt] + [0])
         seq = np.full((batch, 3, steps), -1, dtype=np.int64)
-        width = len(next(iter(self.symbols[0]), ())) if self.symbols[0] else 0
-        width = max([len(next(iter(d))) for d in self.symbols if d] + [width])
+        width = max([len(next(iter(d))) for d in self.symbols if d] + [0])
         most = max([len(d) for d in self.symbols] + [0])
         table = np.full((batch, most, width), -1, dtype=np.int64)
         T = np.zeros((batch, a1, n, n))
