@@ -229,7 +229,6 @@ class CloneHMM:
         active = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
         pattern = self.pattern
         for b in np.flatnonzero(active):
-            pattern[b] = 1.0 / self.pattern_size
             e = x[b, : self.n_events]
             event = int(e.argmax()) if e.sum() > 0.5 else self.n_events
             key = tuple(int(v) for v in x[b, self.n_events :] > 0.5)
@@ -242,12 +241,12 @@ class CloneHMM:
                 self.felt[b].append(symbol)
                 self.winners[b].append(int(pattern[b].argmax()))
                 steps = len(self.felt[b])
-                if self._doubling(steps):
+                if self._fit_due(steps):
                     self._refit(b)
                     self._filter(b, event, symbol, pattern, restart=True)
         return pattern.copy(), pattern.argmax(axis=1)
 
-    def _doubling(self, steps: int) -> bool:
+    def _fit_due(self, steps: int) -> bool:
         """Fits at first_fit, 2 first_fit, 4 first_fit, ..."""
         q, r = divmod(steps, self.config.first_fit)
         late = 0 < self.config.last_fit < steps
