@@ -94,8 +94,13 @@ def allocate(counts: np.ndarray, units: int, reserve: float) -> np.ndarray:
     return n
 
 
-def fit(a: np.ndarray, s: np.ndarray, n_symbols: int, n_events: int, config: CloneConfig, rng) -> _Model:
-    """Baum-Welch on one sequence of events ``a`` (``a[t]`` led to step t) and symbols ``s``."""
+def fit(
+    a: np.ndarray, s: np.ndarray, n_symbols: int, n_events: int, config: CloneConfig, rng, stepwise: bool = False
+) -> _Model:
+    """Baum-Welch on one sequence of events ``a`` (``a[t]`` led to step t) and symbols ``s``.
+
+    ``stepwise`` sums the expected counts step by step, the textbook way: the reference that
+    the tests and ``scripts/bench_clone.py`` hold the blocked sums to."""
     n = allocate(np.bincount(s, minlength=n_symbols).astype(np.float64), config.units, config.reserve)
     start = np.concatenate(([0], np.cumsum(n)))
     m = int(start[-1])
@@ -120,11 +125,19 @@ def fit(a: np.ndarray, s: np.ndarray, n_symbols: int, n_events: int, config: Clo
             b /= b.sum()
             bw[t - 1, : len(b)] = b
         counts = np.zeros_like(T)
-        for (e, p, q), ts in zip(blocks, steps_of, strict=True):
-            block = T[e, sl[p], sl[q]]
-            f, g = fw[ts - 1, : n[p]], bw[ts, : n[q]]
-            z = ((f @ block) * g).sum(axis=1)
-            counts[e, sl[p], sl[q]] = block * ((f / z[:, None]).T @ g) + config.pseudo
+        if stepwise:
+            for t in range(1, len(s)):
+                e, p, q = a[t], s[t - 1], s[t]
+                xi = fw[t - 1, : n[p], None] * T[e, sl[p], sl[q]] * bw[t, None, : n[q]]
+                counts[e, sl[p], sl[q]] += xi / xi.sum()
+        else:
+            for (e, p, q), ts in zip(blocks, steps_of, strict=True):
+                block = T[e, sl[p], sl[q]]
+                f, g = fw[ts - 1, : n[p]], bw[ts, : n[q]]
+                z = ((f @ block) * g).sum(axis=1)
+                counts[e, sl[p], sl[q]] = block * ((f / z[:, None]).T @ g)
+        for e, p, q in blocks:
+            counts[e, sl[p], sl[q]] += config.pseudo
         T = counts
         _normalise(T)
     fw = _forward(T, a, s, sl, width)

@@ -17,6 +17,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -27,12 +28,12 @@ COUNTS = {"cube": (0, 4, 12, "all"), "cuboid": (0, 4, 12, "all")}
 SIDES = (15, 20)
 """Map sides beyond the paper's 10 x 10 (the MSOM only, articulated hand, cube)."""
 SIDE_COUNTS = (4, "all")
-CLONE_SIDE = 20
-"""The clone HMM gets 20 x 20 = 400 clones: about twice the articulated hand's 192 states.
-On the articulated hand (the capacity question's) it runs all ``--seeds``; with the palm alone,
-and the Hopfield memory of its size, ``--extra-seeds`` (default 10): a run of 30 seeds costs
-5 to 25 minutes on one core here."""
 """Landmark counts of the map-size series (a 20 x 20 map costs four times a 10 x 10 one)."""
+CLONE_SIDE = 20
+"""The clone HMM gets 20 x 20 = 400 clones: about twice the articulated hand's 192 states. It
+runs all ``--seeds`` on both hands; the Hopfield memory of its size (a control for the units)
+runs ``--extra-seeds`` (default 10): a run of 30 seeds of either costs 5 to 45 minutes of one
+core here."""
 
 
 def plan(seeds: int, steps: int, heldout: int, extra_seeds: int = 10) -> list[Run]:
@@ -52,7 +53,7 @@ def plan(seeds: int, steps: int, heldout: int, extra_seeds: int = 10) -> list[Ru
             for k in counts:
                 if k == 0 and obj == "cube":
                     continue  # one orbit: the ceiling is chance, nothing to learn
-                add(obj, hand, "clone", k, CLONE_SIDE, seeds if hand == "articulated" else extra_seeds)
+                add(obj, hand, "clone", k, CLONE_SIDE)
                 if hand == "articulated" and k != 0:  # the Hopfield memory at the clone HMM's size
                     add(obj, hand, "hopfield", k, CLONE_SIDE, extra_seeds)
     for side in SIDES:
@@ -163,11 +164,14 @@ def main(argv=None) -> int:
     p.add_argument("--seeds", type=int, default=30)
     p.add_argument("--steps", type=int, default=10_000)
     p.add_argument("--heldout", type=int, default=1_000)
-    p.add_argument("--extra-seeds", type=int, default=10, help="seeds of the palm-alone clone and Hopfield-400 rows")
+    p.add_argument("--extra-seeds", type=int, default=10, help="seeds of the Hopfield-400 rows")
     p.add_argument("--workers", type=int, default=2)
     args = p.parse_args(argv)
     runs = plan(args.seeds, args.steps, args.heldout, args.extra_seeds)
-    sweep = run_sweep(runs, execute, args.out / "runs", "local", args.workers, log=lambda m: print(m, flush=True))
+    with tqdm(total=round(sum(r.cost for r in runs)), desc=f"capacity ({len(runs)} runs)", unit="step") as bar:
+        sweep = run_sweep(
+            runs, execute, args.out / "runs", "local", args.workers, lambda c: bar.update(round(c)), bar.write
+        )
     rows = rows_of(sweep.results)
     with open(args.out / "capacity.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=list(rows[0]))

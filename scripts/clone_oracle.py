@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -31,7 +32,9 @@ from learning.explore import ExploreConfig, explore
 
 explore_module = importlib.import_module("learning.explore")
 
-GRID = [(obj, hand, k) for obj in ("cube", "cuboid") for hand in ("articulated", "unarticulated") for k in (4, 12)]
+COUNTS = {"cube": (4, 12, "all"), "cuboid": (0, 4, 12, "all")}
+"""The capacity table's landmark counts (on the bare cube the ceiling is chance: nothing to find)."""
+GRID = [(obj, hand, k) for obj, counts in COUNTS.items() for hand in ("articulated", "unarticulated") for k in counts]
 
 
 class TrueStructure(CloneHMM):
@@ -103,13 +106,13 @@ def main(argv=None) -> int:
     p.add_argument("--heldout", type=int, default=1_000)
     args = p.parse_args(argv)
     lines = ["| object | hand | landmarks | P_max held-out | fraction of ceiling (sd) | seeds |", "|---" * 6 + "|"]
-    for obj, hand, k in GRID:
+    for obj, hand, k in tqdm(GRID, desc="true structure", unit="run"):
         r = run(obj, hand, k, args.seeds, args.steps, args.heldout)
         lines.append(
             f"| {r['object']} | {r['hand']} | {r['k']} | {r['p_max']:.3f} | "
             f"{r['fraction']:.3f} ({r['fraction_sd']:.3f}) | {r['seeds']} |"
         )
-        print(lines[-1], flush=True)
+        tqdm.write(lines[-1])
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text("\n".join(lines) + "\n")
     return 0

@@ -3,6 +3,7 @@ brute force and hand-computed answers, and its localisation against the Hopfield
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -56,6 +57,35 @@ def path_probabilities(model, a, s):
         paths.append(path)
         probs.append(p)
     return paths, np.array(probs)
+
+
+def test_an_em_sweep_is_the_brute_force_expected_count_update():
+    rng = np.random.default_rng(6)
+    a, s = rng.integers(2, size=7), rng.integers(2, size=7)
+    config = CloneConfig(units=6, reserve=0.0, iterations=1, pseudo=1e-3)
+    before = fit(a, s, 2, 2, config, np.random.default_rng(7))
+    after = fit(a, s, 2, 2, dataclasses.replace(config, iterations=2), np.random.default_rng(7))
+    paths, probs = path_probabilities(before, a, s)
+    posterior = probs / probs.sum()
+    counts = np.zeros_like(before.T)
+    for path, w in zip(paths, posterior, strict=True):
+        for t in range(1, len(s)):
+            counts[a[t], path[t - 1], path[t]] += w
+    for e, p, q in {(a[t], s[t - 1], s[t]) for t in range(1, len(s))}:  # once per observed block
+        counts[e, before.clones(p), before.clones(q)] += config.pseudo
+    rows = counts.sum(axis=2, keepdims=True)
+    expected = np.divide(counts, rows, out=np.zeros_like(counts), where=rows > 0)
+    assert np.allclose(after.T, expected, atol=1e-12)
+
+
+def test_blocked_expected_counts_equal_the_stepwise_sums():
+    rng = np.random.default_rng(8)
+    a, s = rng.integers(3, size=500), rng.integers(4, size=500)
+    config = CloneConfig(units=24, reserve=0.0, iterations=3)
+    blocked = fit(a, s, 4, 2, config, np.random.default_rng(9))
+    stepwise = fit(a, s, 4, 2, config, np.random.default_rng(9), stepwise=True)
+    assert np.allclose(blocked.T, stepwise.T, atol=1e-12)
+    assert np.allclose(blocked.prior, stepwise.prior)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

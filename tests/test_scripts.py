@@ -1,12 +1,20 @@
 """Every script runs as a user would run it, on a tiny budget, and says what it measured."""
 
+import importlib.util
 import json
 import os
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from haptics.box import parse_object
+from haptics.reproduce import world_of
+from haptics.worlds import world_factory
+from learning.clone import CloneConfig
+from learning.explore import ExploreConfig, explore
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "MUJOCO_GL": "disable"}
@@ -38,6 +46,7 @@ def script(name: str, *args: str) -> str:
         ("literal_ceiling.py", ["--epochs", "40"], "e / (e + 9) = 0.232"),
         ("bench_record.py", ["--steps", "20", "--repeats", "1"], "ratio recorded / unrecorded"),
         ("bench_envs.py", ["--steps", "200", "--physics", "5"], "AsyncVectorEnv, 2 envs"),
+        ("bench_clone.py", ["--steps", "300", "--units", "40", "--iterations", "2"], "ratio stepwise / blocked"),
     ],
 )
 def test_benchmarks_and_studies_run(name, args, needle):
@@ -76,3 +85,18 @@ def test_summarize_and_plot_explore_results(tmp_path):
     script("plot_explore.py", str(png), str(out))
     assert png.stat().st_size > 10_000
     assert json.loads(out.read_text())["config"]["landmarks"] == 3
+
+
+def test_the_true_structure_localises_better_than_the_structure_em_learns():
+    """scripts/clone_oracle.py: the same protocol (cube, palm/finger, 4 landmarks, 3000 steps)
+    with the world's true automaton in place of each EM fit names the square held out more often
+    than the clone HMM that learns it."""
+    spec = importlib.util.spec_from_file_location("clone_oracle", ROOT / "scripts" / "clone_oracle.py")
+    oracle = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(oracle)
+    seeds, steps, heldout = 2, 3000, 500
+    true = oracle.run("cube", "articulated", 4, seeds, steps, heldout)
+    config = ExploreConfig(steps=steps, heldout_steps=heldout, learner="clone", clone=CloneConfig(units=400))
+    world = world_factory(parse_object("cube"), "articulated", world_of("articulated"), 4)
+    learned = np.mean([f.p_max for f in explore(world, list(range(seeds)), config).held_out])
+    assert true["p_max"] > learned > 1 / 24
