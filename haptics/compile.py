@@ -26,7 +26,7 @@ from haptics.scene import HAND_XML
 from haptics.slip import NONE
 from haptics.table import REFUSED, TransitionTable, compile_rules
 
-FORMAT = "haptics-table/1"
+FORMAT = "haptics-table/2"
 """The cache file format's name and version."""
 
 CACHE_ENV = "HAPTICS_CACHE"
@@ -44,6 +44,7 @@ def cache_dir() -> Path:
 def provenance(box: Box, config: PhysicsConfig, runs: int, seed: int) -> dict:
     """Everything the table's outcomes depend on."""
     return {
+        "format": FORMAT,
         "object": box.name,
         "hand": "articulated",
         "runs": runs,
@@ -122,7 +123,16 @@ def compile_physics(
                         "why": reasons,
                     }
                 )
-    obs = [_vote(p)[0] for p in placed]
+    obs = []
+    for s, p in enumerate(placed):  # what the hand feels in each state, placed there
+        (bent, contacts, squares, location), same = _vote(p)
+        obs.append((bent, contacts, squares, location))
+        want = (int(rules.bent[s]), tuple(int(c) for c in rules.contacts[s]), rules.location[s])
+        reasons = [] if same else ["placements disagree"]
+        if (bent, tuple(contacts), location if location is not None else want[2]) != want:
+            reasons.append("feels other than the rules")
+        if reasons:
+            flags.append({"state": s, "action": None, "placed": [list(map(_plain, o)) for o in p], "why": reasons})
     # The squares touched, as the landmark patches report them (at most two: palm and finger);
     # a table world needs only the set, to light the landmark bits.
     touched = np.full((n_s, 2), -1, dtype=np.int64)
@@ -155,6 +165,11 @@ def compile_physics(
         "wall_s": time.perf_counter() - started,
     }
     return table, report
+
+
+def _plain(v):
+    """A placement's observation part as JSON can hold it."""
+    return list(v) if isinstance(v, tuple) else (None if v is None else int(v))
 
 
 def _state_dict(s: HandState) -> dict:

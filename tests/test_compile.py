@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from haptics.box import draw_landmarks, parse_object
-from haptics.compile import BadTable, compile_physics, load_table, physics_table, save_table
+from haptics.compile import FORMAT, BadTable, compile_physics, load_table, physics_table, save_table
 from haptics.reference import TableWorld, reference_world
 from haptics.rules import ArticulatedRules
 from haptics.table import compile_rules
@@ -22,7 +22,9 @@ def compiled():
 def test_the_cube_table_matches_the_rules(compiled):
     table, report = compiled
     rules = compile_rules(ArticulatedRules(CUBE))
-    assert report["pairs"] == 1920 and report["flagged"] == 0, report["flags"][:3]
+    assert report["pairs"] == 1920
+    # no action is flagged; a placement may be (a jittered pose can lose a marginal touch)
+    assert all(f["action"] is None and f["why"] == ["placements disagree"] for f in report["flags"]), report["flags"]
     np.testing.assert_array_equal(table.next, rules.next)
     np.testing.assert_array_equal(table.contacts, rules.contacts)
     np.testing.assert_array_equal(table.bent, rules.bent)
@@ -33,13 +35,28 @@ def test_the_cube_table_matches_the_rules(compiled):
     assert table.provenance["mujoco"] and table.provenance["runs"] == 2
 
 
+def test_every_state_the_table_feels_otherwise_than_the_rules_is_flagged():
+    """On the cuboid, a pose where the finger's contact is marginal (jittered placements lose it)
+    must show in the report, not silently enter the table."""
+    cuboid = parse_object("cuboid")
+    table, report = compile_physics(cuboid, runs=3, seed=0)
+    rules = compile_rules(ArticulatedRules(cuboid))
+    differs = (table.contacts != rules.contacts).any(axis=1) | (table.bent != rules.bent)
+    differs |= table.location != rules.location
+    flagged = {f["state"] for f in report["flags"] if f["action"] is None and "feels other than the rules" in f["why"]}
+    assert flagged == set(np.flatnonzero(differs).tolist())
+    for f in report["flags"]:
+        if f["action"] is None and "placements disagree" in f["why"]:
+            assert len({json.dumps(p) for p in f["placed"]}) > 1
+
+
 def test_save_and_load_round_trip(compiled, tmp_path):
     table, report = compiled
     path = save_table(table, report, tmp_path / "t.json")
     loaded, rep = load_table(path, CUBE)
     np.testing.assert_array_equal(loaded.next, table.next)
     np.testing.assert_array_equal(loaded.slip, table.slip)
-    assert rep["flagged"] == 0 and loaded.provenance == table.provenance
+    assert rep == json.loads(json.dumps(report)) and loaded.provenance == table.provenance
 
 
 def test_a_table_world_runs_like_the_reference_world(compiled):
@@ -60,8 +77,8 @@ def test_a_table_world_runs_like_the_reference_world(compiled):
     ("content", "needle"),
     [
         ("not json at all", "not a readable table"),
-        ('{"format": "something-else"}', "not a haptics-table/1 file"),
-        ('{"format": "haptics-table/1", "states": []}', "malformed table"),
+        ('{"format": "something-else"}', f"not a {FORMAT} file"),
+        (json.dumps({"format": FORMAT, "states": []}), "malformed table"),
     ],
 )
 def test_corrupt_tables_are_refused_by_name(tmp_path, content, needle):
