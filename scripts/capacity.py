@@ -168,7 +168,9 @@ def main(argv=None) -> int:
     p.add_argument("--workers", type=int, default=2)
     args = p.parse_args(argv)
     runs = plan(args.seeds, args.steps, args.heldout, args.extra_seeds)
-    with tqdm(total=round(sum(r.cost for r in runs)), desc=f"capacity ({len(runs)} runs)", unit="step") as bar:
+    with tqdm(
+        total=round(sum(r.cost for r in runs)), desc=f"capacity ({len(runs)} runs)", unit="step", mininterval=0
+    ) as bar:
         sweep = run_sweep(
             runs, execute, args.out / "runs", "local", args.workers, lambda c: bar.update(round(c)), bar.write
         )
