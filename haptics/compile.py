@@ -125,8 +125,9 @@ def compile_physics(
                 )
     obs = []
     for s, p in enumerate(placed):  # what the hand feels in each state, placed there
-        (bent, contacts, squares, location), same = _vote(p)
-        obs.append((bent, contacts, squares, location))
+        felt, same = _vote(p)
+        obs.append(felt)
+        bent, contacts, _, location = felt
         want = (int(rules.bent[s]), tuple(int(c) for c in rules.contacts[s]), rules.location[s])
         reasons = [] if same else ["placements disagree"]
         if (bent, tuple(contacts), location if location is not None else want[2]) != want:
