@@ -32,7 +32,7 @@ SIDE_COUNTS = (4, "all")
 CLONE_SIDE = 20
 """The clone HMM gets 20 x 20 = 400 clones: about twice the articulated hand's 192 states. It
 runs all ``--seeds`` on both hands; the Hopfield memory of its size (a control for the units)
-runs ``--extra-seeds`` (default 10): a run of 30 seeds of either costs 5 to 45 minutes of one
+runs ``--extra-seeds`` (default 10): a run of 30 seeds of either costs 5 to 50 minutes of one
 core here."""
 
 
