@@ -1,4 +1,4 @@
-# make run: set up .venv and explore the cube (default job). make test: set up .venv and run all checks.
+# make run: set up .venv and explore the cube with the MuJoCo hand (the default job). make test: set up .venv, run all checks.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -12,14 +12,14 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	# The CPU build of torch first: it lies on this machine's disk; an unpinned torch would pull CUDA.
 	$(BIN)/python -m pip install --quiet torch==2.13.0
-	$(BIN)/python -m pip install --quiet -e '.[dev,rl]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,rl,ray]'
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/haptics explore --object cube --hand articulated --world mujoco --steps 5000 --seeds 1 --out runs/explore-cube.json --record runs/explore-cube.rrd
+	$(BIN)/haptics explore --object cube --world mujoco --landmarks 12 --learner clone --steps 5000 --out runs/explore-cube.json --record runs/explore-cube.rrd
 
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto  # one test process per core (pytest-xdist)
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

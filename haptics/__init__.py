@@ -1,32 +1,11 @@
-"""The haptic world: objects, hands, their rules, and the worlds a learner explores."""
+"""The world floor of the project: objects (``haptics.objects``), the hands' rules
+(``haptics.rules``), the physical hand in MuJoCo (``haptics.physics``), the worlds a learner
+explores (``haptics.worlds``) and rerun recordings of runs (``haptics.recording``).
 
-from haptics.actions import ARTICULATED, UNARTICULATED, ActionSet
-from haptics.box import BadObject, Box, Location, draw_landmarks, parse_object
-from haptics.reference import TableWorld, reference_world
-from haptics.rules import ArticulatedRules, HandState, Observation, UnarticulatedRules, rules_for
-from haptics.table import TransitionTable, compile_rules
-from haptics.world import NoActionAllowed, Percept, Surface, World
+Nothing here imports the learner or the studies. The learner reaches a world only through
+``haptics.interface``, whose names this package exports; importing it loads nothing else.
+"""
 
-__all__ = [
-    "ARTICULATED",
-    "UNARTICULATED",
-    "ActionSet",
-    "ArticulatedRules",
-    "BadObject",
-    "Box",
-    "HandState",
-    "Location",
-    "NoActionAllowed",
-    "Observation",
-    "Percept",
-    "Surface",
-    "TableWorld",
-    "TransitionTable",
-    "UnarticulatedRules",
-    "World",
-    "compile_rules",
-    "draw_landmarks",
-    "parse_object",
-    "reference_world",
-    "rules_for",
-]
+from haptics.interface import Automaton, NoActionAllowed, Percept, Snapshots, Start, Surface, World
+
+__all__ = ["Automaton", "NoActionAllowed", "Percept", "Snapshots", "Start", "Surface", "World"]

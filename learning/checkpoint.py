@@ -1,48 +1,62 @@
-"""Checkpoints of goal-oriented runs: plain arrays (``.npz``, never pickled) and JSON.
+"""A run's learner-side state as plain arrays and JSON-ready facts, and back: what a checkpoint
+holds of a goal-oriented run (``ReachState``) or an exploration run (``ExploreState``).
 
-A checkpoint holds every number a run needs to go on exactly as if it had never stopped:
-the learners' weights, each hand's counters and pattern, the results so far, the world's own
-state and the random generators' states. Both files are written atomically; the JSON names
-the SHA-256 of the arrays, so a half-written or mismatched pair is refused by name.
+Every number a run needs to go on exactly as if it had never stopped is here: the learners'
+weights, each hand's counters and pattern, the results so far and the random generators'
+states. Nothing is pickled, and nothing here touches a file: the studies write the arrays
+(``.npz``) and the facts (JSON) beside the world's own snapshot.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import hashlib
-import io
-import json
-import os
-from pathlib import Path
-
 import numpy as np
 
-from learning.clone import CloneConfig
-from learning.generator import GeneratorConfig
-from learning.hopfield import HopfieldConfig
-from learning.msom import MSOMConfig
+from learning.explore import DONE, HELD_OUT, ONLINE, ExploreState, PhaseTrace
 from learning.reach import ReachConfig, ReachState, build_frozen
 
-FORMAT = "haptics-reach-checkpoint/1"
-ARRAYS = "checkpoint.npz"
-META = "checkpoint.json"
+REACH_FORMAT = "haptics-reach-checkpoint/1"
+EXPLORE_FORMAT = "haptics-explore-checkpoint/1"
+TRACES = ("hit", "hit_top", "d_geodesic", "location", "winner", "tries")
+"""The per-step series of a ``PhaseTrace``."""
 
 
 class BadCheckpoint(ValueError):
     """A checkpoint that cannot be resumed (missing, corrupt, from another run)."""
 
 
-def _atomic_write(path: Path, data: bytes) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)
+def _check_shape(name: str, value: np.ndarray, current: np.ndarray) -> None:
+    if value.shape != current.shape:
+        raise BadCheckpoint(f"'{name}' has shape {value.shape}, expected {current.shape}")
 
 
-def save(state: ReachState, world, directory: Path, context: dict) -> None:
-    """Write ``state`` (and the world's snapshot) to ``directory``; ``context`` is kept as is."""
-    directory.mkdir(parents=True, exist_ok=True)
+def _load_learner(learner, arrays: dict[str, np.ndarray], name: str) -> None:
+    mine = {k.removeprefix(f"{name}_"): v for k, v in arrays.items() if k.startswith(f"{name}_")}
+    if set(mine) != set(learner.arrays()):
+        raise BadCheckpoint(f"no {name} learner in this checkpoint")
+    learner.load(mine)
+
+
+def _load_net(net, arrays: dict[str, np.ndarray], prefix: str) -> None:
+    net.load({k: arrays[f"{prefix}_{k}"] for k in ("w1", "b1", "w2", "b2")})
+
+
+def _rng_states(rngs) -> list[dict]:
+    return [r.bit_generator.state for r in rngs]
+
+
+def _set_rng_states(rngs, states: list[dict]) -> None:
+    for rng, st in zip(rngs, states, strict=True):
+        rng.bit_generator.state = st
+
+
+# -- goal-oriented runs ------------------------------------------------------------------------
+
+
+def reach_arrays(state: ReachState) -> tuple[dict[str, np.ndarray], dict]:
+    """``(arrays, facts)`` of a goal-oriented run, between two of its steps."""
+    name = state.config.learner.name
     arrays = {
-        **{f"{state.config.learner}_{k}": v for k, v in state.msom.arrays().items()},
+        **{f"{name}_{k}": v for k, v in state.learner.arrays().items()},
         "pattern": state.pattern,
         "epoch": state.epoch,
         "attempts": state.attempts,
@@ -57,90 +71,117 @@ def save(state: ReachState, world, directory: Path, context: dict) -> None:
         arrays.update({f"{prefix}_{k}": v.numpy() for k, v in net.tensors().items()})
     if state.frozen:
         arrays.update({"previous": state.cache.previous, "g": state.g, "start_g": state.start_g})
-    arrays.update({f"world_{k}": v for k, v in world.snapshot().items()})
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    blob = buffer.getvalue()
-    meta = {
-        "format": FORMAT,
-        "arrays_sha256": hashlib.sha256(blob).hexdigest(),
-        "config": dataclasses.asdict(state.config),
+    facts = {
+        "format": REACH_FORMAT,
+        "config": state.config.as_dict(),
         "seeds": state.seeds,
         "frozen": state.frozen,
-        "rng_explore": [r.bit_generator.state for r in state.rngs_explore],
-        "rng_rl": [r.bit_generator.state for r in state.rngs_rl],
-        "context": context,
+        "rng_explore": _rng_states(state.rngs_explore),
+        "rng_rl": _rng_states(state.rngs_rl),
     }
-    _atomic_write(directory / ARRAYS, blob)
-    _atomic_write(directory / META, json.dumps(meta).encode())
+    return arrays, facts
 
 
-def read_meta(directory: Path) -> dict:
-    path = Path(directory) / META
+def _check_format(facts: dict, expected: str) -> None:
+    if facts.get("format") != expected:
+        raise BadCheckpoint(f"not a {expected} checkpoint (it is {facts.get('format')!r})")
+
+
+def reach_config(facts: dict) -> ReachConfig:
+    """The configuration of the run a checkpoint holds."""
+    _check_format(facts, REACH_FORMAT)
     try:
-        meta = json.loads(path.read_text())
-    except FileNotFoundError:
-        raise BadCheckpoint(f"{directory}: no checkpoint here ({META} is missing)") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
-        raise BadCheckpoint(f"{path}: not a readable checkpoint ({e})") from e
-    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-        raise BadCheckpoint(f"{path}: not a {FORMAT} file")
-    return meta
+        return ReachConfig.from_dict(facts["config"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise BadCheckpoint(f"the checkpoint's configuration cannot be read ({type(e).__name__}: {e})") from e
 
 
-def config_of(meta: dict) -> ReachConfig:
-    c = dict(meta["config"])
-    c["msom"] = MSOMConfig(**c["msom"])
-    if "hopfield" in c:
-        c["hopfield"] = HopfieldConfig(**c["hopfield"])
-    if "clone" in c:
-        c["clone"] = CloneConfig(**c["clone"])
-    c["generator"] = GeneratorConfig(**c["generator"])
-    return ReachConfig(**c)
-
-
-def load_into(state: ReachState, world, directory: Path) -> None:
-    """Fill a fresh ``state`` (built for the same world, seeds and config) from ``directory``."""
-    meta = read_meta(directory)
-    path = Path(directory) / ARRAYS
+def restore_reach(state: ReachState, arrays: dict[str, np.ndarray], facts: dict) -> None:
+    """Fill a fresh ``state`` (built for the same world, seeds and configuration)."""
+    _check_format(facts, REACH_FORMAT)
+    if facts["seeds"] != state.seeds:
+        raise BadCheckpoint(f"a checkpoint of seeds {facts['seeds']}, not {state.seeds}")
     try:
-        blob = path.read_bytes()
-    except OSError as e:
-        raise BadCheckpoint(f"{path}: cannot read the arrays ({e})") from e
-    if hashlib.sha256(blob).hexdigest() != meta["arrays_sha256"]:
-        raise BadCheckpoint(f"{path}: the arrays do not match {META} (a half-written or mixed checkpoint)")
-    if meta["seeds"] != state.seeds:
-        raise BadCheckpoint(f"{directory}: a checkpoint of seeds {meta['seeds']}, not {state.seeds}")
-    try:
-        with np.load(io.BytesIO(blob), allow_pickle=False) as data:
-            arrays = {k: data[k] for k in data.files}
-        prefix = f"{state.config.learner}_"
-        mine = {k.removeprefix(prefix): v for k, v in arrays.items() if k.startswith(prefix)}
-        if set(mine) != set(state.msom.arrays()):
-            raise BadCheckpoint(f"{path}: no {state.config.learner} learner in this checkpoint")
-        state.msom.load(mine)
+        _load_learner(state.learner, arrays, state.config.learner.name)
         for name in ("pattern", "epoch", "attempts", "reward", "tried", "history_attempts", "history_reward"):
             current = getattr(state, name)
-            if arrays[name].shape != current.shape:
-                raise BadCheckpoint(f"{path}: '{name}' has shape {arrays[name].shape}, expected {current.shape}")
+            _check_shape(name, arrays[name], current)
             current[...] = arrays[name]
         for prefix, net in (("gen", state.generator.net), ("actor", state.actor), ("critic", state.critic)):
-            net.load({k: arrays[f"{prefix}_{k}"] for k in ("w1", "b1", "w2", "b2")})
-        world.restore({k.removeprefix("world_"): v for k, v in arrays.items() if k.startswith("world_")})
+            _load_net(net, arrays, prefix)
     except (KeyError, ValueError) as e:
         if isinstance(e, BadCheckpoint):
             raise
-        raise BadCheckpoint(f"{path}: malformed checkpoint ({type(e).__name__}: {e})") from e
-    for rng, st in zip(state.rngs_explore, meta["rng_explore"], strict=True):
-        rng.bit_generator.state = st
-    for rng, st in zip(state.rngs_rl, meta["rng_rl"], strict=True):
-        rng.bit_generator.state = st
+        raise BadCheckpoint(f"malformed checkpoint ({type(e).__name__}: {e})") from e
+    _set_rng_states(state.rngs_explore, facts["rng_explore"])
+    _set_rng_states(state.rngs_rl, facts["rng_rl"])
     if "uniform_buffer" in arrays:  # draws already taken from rngs_rl but not yet used
         state.uniforms.buffer[...] = arrays["uniform_buffer"]
         state.uniforms.position[...] = arrays["uniform_position"]
-    if meta["frozen"]:
-        state.msom.learning = state.generator.learning = False
+    if facts["frozen"]:
+        state.learner.learning = state.generator.learning = False
         build_frozen(state)
         state.cache.previous[...] = arrays["previous"]
         state.g[...] = arrays["g"]
         state.start_g[...] = arrays["start_g"]
+
+
+# -- exploration runs --------------------------------------------------------------------------
+
+
+def explore_arrays(state: ExploreState) -> tuple[dict[str, np.ndarray], dict]:
+    """``(arrays, facts)`` of an exploration run, between two of its steps."""
+    name = state.config.learner.name
+    arrays = {
+        **{f"{name}_{k}": v for k, v in state.learner.arrays().items()},
+        **{f"gen_{k}": v.numpy() for k, v in state.generator.net.tensors().items()},
+        "hits": state.hits.counts,
+        "pattern": state.pattern,
+        **{f"online_{k}": getattr(state.online, k) for k in TRACES},
+    }
+    if state.held_out is not None:
+        arrays.update({f"held_out_{k}": getattr(state.held_out, k) for k in TRACES})
+    facts = {
+        "format": EXPLORE_FORMAT,
+        "config": state.config.as_dict(),
+        "seeds": state.seeds,
+        "phase": state.phase,
+        "t": state.t,
+        "rng_actions": _rng_states(r.actions for r in state.streams),
+        "rng_heldout": _rng_states(r.heldout for r in state.streams),
+    }
+    return arrays, facts
+
+
+def restore_explore(state: ExploreState, arrays: dict[str, np.ndarray], facts: dict) -> None:
+    """Fill a fresh ``state`` (``learning.explore.new_state`` for the same world, seeds and
+    configuration) with a checkpoint's."""
+    _check_format(facts, EXPLORE_FORMAT)
+    if facts["seeds"] != state.seeds:
+        raise BadCheckpoint(f"a checkpoint of seeds {facts['seeds']}, not {state.seeds}")
+    if facts["phase"] not in (ONLINE, HELD_OUT, DONE):
+        raise BadCheckpoint(f"unknown phase {facts['phase']!r}")
+    try:
+        _load_learner(state.learner, arrays, state.config.learner.name)
+        _load_net(state.generator.net, arrays, "gen")
+        _check_shape("hits", arrays["hits"], state.hits.counts)
+        state.hits.load(arrays["hits"])
+        for k in TRACES:
+            _check_shape(f"online_{k}", arrays[f"online_{k}"], getattr(state.online, k))
+            getattr(state.online, k)[...] = arrays[f"online_{k}"]
+        if facts["phase"] != ONLINE and state.config.heldout_steps:
+            state.held_out = PhaseTrace.empty(len(state.seeds), state.config.heldout_steps)
+            for k in TRACES:
+                _check_shape(f"held_out_{k}", arrays[f"held_out_{k}"], getattr(state.held_out, k))
+                getattr(state.held_out, k)[...] = arrays[f"held_out_{k}"]
+        state.pattern = np.array(arrays["pattern"], dtype=np.float64)
+    except (KeyError, ValueError) as e:
+        if isinstance(e, BadCheckpoint):
+            raise
+        raise BadCheckpoint(f"malformed checkpoint ({type(e).__name__}: {e})") from e
+    state.phase, state.t = facts["phase"], int(facts["t"])
+    if state.phase != ONLINE:
+        state.learner.learning = state.generator.learning = False
+        state.hits.frozen = True
+    _set_rng_states([r.actions for r in state.streams], facts["rng_actions"])
+    _set_rng_states([r.heldout for r in state.streams], facts["rng_heldout"])

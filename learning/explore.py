@@ -1,10 +1,15 @@
-"""Haptic exploration (MODEL.md section 6): MSOM, next-action generator and the place metrics.
+"""Haptic exploration (docs/model.md section 6): a sequence learner, the next-action generator
+and the place metrics.
 
-One step: the generator proposes action probabilities from the current MSOM pattern; an
-action is sampled proportionally among those not yet tried at this step; the world tries it;
-the generator learns whether it was allowed; refused ones are followed by another sample,
-until one is allowed. The executed action's x(t) trains the MSOM, and the metrics score the
-new pattern against the hit map as it stood before this step, then add the step to it.
+One step: the generator proposes action probabilities from the current pattern; an action is
+sampled proportionally among those not yet tried at this step; the world tries it; the
+generator learns whether it was allowed; refused ones are followed by another sample, until
+one is allowed. The executed action's x(t) goes to the learner, and the metrics score the new
+pattern against the hit map as it stood before this step, then add the step to it.
+
+A run is an ``ExploreState`` stepped to its end by ``run``: the online phase (learning), then
+the held-out phase (everything frozen, a fresh start). Everything a run needs to go on lives in
+the state, so that a run can be checkpointed between any two steps and resumed exactly.
 """
 
 from __future__ import annotations
@@ -15,17 +20,20 @@ from typing import Protocol
 
 import numpy as np
 
-from haptics.world import NoActionAllowed, World
-from learning.clone import CloneConfig
+from haptics.interface import NoActionAllowed, World
+from learning import learners
 from learning.generator import ActionGenerator, GeneratorConfig
-from learning.hopfield import HopfieldConfig
-from learning.learner import LEARNERS, SequenceLearner, make_learner
+from learning.learners import LearnerConfig, MSOMConfig, SequenceLearner
 from learning.metrics import HitMap, Levels, chance, expected_geodesic, symmetry_ceiling, top_h_hit
-from learning.msom import MSOMConfig
 from learning.seeding import Streams, streams
 
 Progress = Callable[[int], None]
 """Called with the number of steps just completed (for a progress bar)."""
+LearnerFactory = Callable[[World, Sequence[np.random.Generator]], SequenceLearner]
+"""Builds the run's learner for its world, from one generator per hand (``Streams.msom``)."""
+
+ONLINE, HELD_OUT, DONE = "online", "held-out", "done"
+"""The phases of a run."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -39,7 +47,7 @@ class StepView:
     x: np.ndarray
     """``[B, m]`` the executed action's input vector."""
     pattern: np.ndarray
-    """``[B, n^2]`` MSOM activity."""
+    """``[B, n]`` the learner's activity."""
     winner: np.ndarray
     location: np.ndarray
     """``[B]`` ground-truth location (read from the world for the metrics)."""
@@ -74,17 +82,14 @@ class ExploreConfig:
     """Steps of the frozen held-out evaluation from a fresh random start (0: none)."""
     top_h: int = 3
     """h of the top-h P_max reported beside P_max."""
-    msom: MSOMConfig = dataclasses.field(default_factory=MSOMConfig)
+    learner: LearnerConfig = dataclasses.field(default_factory=MSOMConfig)
+    """The sequence learner and its configuration: ``MSOMConfig`` (the paper's),
+    ``HopfieldConfig`` or ``CloneConfig`` (``learning.learners``)."""
     generator: GeneratorConfig = dataclasses.field(default_factory=GeneratorConfig)
-    learner: str = "msom"
-    """The sequence learner: ``msom`` (the paper's), ``hopfield`` (``learning.hopfield``) or
-    ``clone`` (``learning.clone``)."""
-    hopfield: HopfieldConfig = dataclasses.field(default_factory=HopfieldConfig)
-    clone: CloneConfig = dataclasses.field(default_factory=CloneConfig)
 
     def __post_init__(self) -> None:
-        if self.learner not in LEARNERS:
-            raise BadConfig(f"unknown learner {self.learner!r}; learners are {', '.join(LEARNERS)}")
+        if not callable(getattr(self.learner, "build", None)):
+            raise BadConfig(f"learner must be a learner configuration (learning.learners), got {self.learner!r}")
         if self.steps < 1:
             raise BadConfig(f"steps must be at least 1, got {self.steps}")
         if self.window < 1:
@@ -93,6 +98,22 @@ class ExploreConfig:
             raise BadConfig(f"heldout_steps must be 0 or more, got {self.heldout_steps}")
         if self.top_h < 1:
             raise BadConfig(f"top_h must be at least 1, got {self.top_h}")
+
+    @property
+    def total_steps(self) -> int:
+        return self.steps + self.heldout_steps
+
+    def as_dict(self) -> dict:
+        """The configuration as results and checkpoints hold it (the learner with its name)."""
+        return {**dataclasses.asdict(self), "learner": learners.as_dict(self.learner)}
+
+    @staticmethod
+    def from_dict(data: dict) -> ExploreConfig:
+        """The configuration ``as_dict`` wrote."""
+        c = dict(data)
+        c["learner"] = learners.from_dict(c["learner"])
+        c["generator"] = GeneratorConfig(**c["generator"])
+        return ExploreConfig(**c)
 
 
 @dataclasses.dataclass
@@ -108,9 +129,20 @@ class PhaseTrace:
     location: np.ndarray
     """Actual location at each step (int)."""
     winner: np.ndarray
-    """MSOM winner at each step (int)."""
+    """The learner's winner at each step (int)."""
     tries: np.ndarray
     """Actions tried at each step, the executed one included (int)."""
+
+    @staticmethod
+    def empty(batch: int, steps: int) -> PhaseTrace:
+        return PhaseTrace(
+            hit=np.zeros((batch, steps)),
+            hit_top=np.zeros((batch, steps)),
+            d_geodesic=np.zeros((batch, steps)),
+            location=np.zeros((batch, steps), dtype=np.int64),
+            winner=np.zeros((batch, steps), dtype=np.int64),
+            tries=np.zeros((batch, steps), dtype=np.int64),
+        )
 
 
 @dataclasses.dataclass(frozen=True)
@@ -141,6 +173,39 @@ class ExploreResult:
     """``[B, units, p]`` final hit map."""
 
 
+@dataclasses.dataclass
+class ExploreState:
+    """Everything an exploration run needs to go on (what a checkpoint saves)."""
+
+    config: ExploreConfig
+    seeds: list[int]
+    streams: list[Streams]
+    learner: SequenceLearner
+    generator: ActionGenerator
+    hits: HitMap
+    online: PhaseTrace
+    held_out: PhaseTrace | None
+    phase: str = ONLINE
+    """``online``, ``held-out`` or ``done``."""
+    t: int = 0
+    """Steps done in the current phase."""
+    pattern: np.ndarray | None = None
+    """``[B, n]`` each hand's current pattern."""
+
+    @property
+    def steps_done(self) -> int:
+        """Steps done in all, both phases."""
+        if self.phase == ONLINE:
+            return self.t
+        if self.phase == HELD_OUT:
+            return self.config.steps + self.t
+        return self.config.total_steps
+
+    def phase_rngs(self) -> list[np.random.Generator]:
+        """The generators that sample this phase's actions."""
+        return [r.actions if self.phase == ONLINE else r.heldout for r in self.streams]
+
+
 def sample_untried(
     probs: np.ndarray, tried: np.ndarray, rows: np.ndarray, rngs: Sequence[np.random.Generator]
 ) -> np.ndarray:
@@ -155,74 +220,140 @@ def sample_untried(
     return (np.cumsum(weights, axis=1) <= (u * total)[:, None]).sum(axis=1).clip(0, probs.shape[1] - 1)
 
 
-def _run_phase(
-    world: World,
-    msom: SequenceLearner,
-    generator: ActionGenerator,
-    hits: HitMap,
-    steps: int,
-    rngs: Sequence[np.random.Generator],
-    h: int,
-    progress: Progress | None,
-    observer: Observer | None = None,
-    phase: str = "online",
-    first_step: int = 0,
-) -> PhaseTrace:
-    batch, n_actions = world.batch_size, len(world.action_names)
-    geodesic = world.surface.geodesic
-    trace = PhaseTrace(
-        hit=np.zeros((batch, steps)),
-        hit_top=np.zeros((batch, steps)),
-        d_geodesic=np.zeros((batch, steps)),
-        location=np.zeros((batch, steps), dtype=np.int64),
-        winner=np.zeros((batch, steps), dtype=np.int64),
-        tries=np.zeros((batch, steps), dtype=np.int64),
+def default_learner(config: ExploreConfig) -> LearnerFactory:
+    """The learner of ``config.learner``, built for the world's x(t)."""
+    return lambda world, rngs: config.learner.build(world.input_size, len(world.action_names), rngs)
+
+
+def new_state(
+    world: World, seeds: Sequence[int], config: ExploreConfig, learner: LearnerFactory | None = None
+) -> ExploreState:
+    """A run at its start, the hands put at their random starts. ``world`` must have been made
+    with each seed's landmark stream (``streams(seed).landmarks``), one hand per seed."""
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise BadConfig("need at least one seed")
+    if world.batch_size != len(seeds):
+        raise BadConfig(f"the world holds {world.batch_size} hands for {len(seeds)} seeds")
+    rng = [streams(s) for s in seeds]
+    model = (learner or default_learner(config))(world, [r.msom for r in rng])
+    generator = ActionGenerator(
+        config.generator, model.pattern_size, len(world.action_names), [r.generator_seed for r in rng]
     )
-    pattern = msom.initial_pattern()
-    msom.reset_context()
-    every = max(1, steps // 200)
-    for t in range(steps):
-        tried = np.zeros((batch, n_actions), bool)
-        pending = np.ones(batch, bool)
-        x = np.zeros((batch, world.input_size))
-        while pending.any():
-            if tried[pending].all(axis=1).any():
-                raise NoActionAllowed(f"step {t}: a hand has tried every action and none was allowed")
-            hidden, probs = generator.forward(pattern)
-            action = sample_untried(probs.numpy(), tried, pending, rngs)
-            percept = world.step(action, active=pending)
-            generator.train(pattern, hidden, probs, action, percept.allowed, pending)
-            tried[pending, action[pending]] = True
-            trace.tries[pending, t] += 1
-            x[percept.allowed] = percept.x[percept.allowed]
-            pending &= ~percept.allowed
-        pattern, winner = msom.step(x)
-        location = world.locations()
-        posterior = hits.posterior(pattern)  # the hit map before this step
-        trace.hit[:, t] = top_h_hit(posterior, location, 1)
-        trace.hit_top[:, t] = top_h_hit(posterior, location, h)
-        trace.d_geodesic[:, t] = expected_geodesic(posterior, location, geodesic)
-        trace.location[:, t] = location
-        trace.winner[:, t] = winner
-        hits.add(winner, location)
-        if observer is not None:
-            observer.explore_step(
-                StepView(
-                    phase=phase,
-                    step=first_step + t,
-                    x=x,
-                    pattern=pattern,
-                    winner=winner,
-                    location=location,
-                    hit=trace.hit[:, t],
-                    d_geodesic=trace.d_geodesic[:, t],
-                    tries=trace.tries[:, t],
-                    hit_map=hits,
-                )
+    state = ExploreState(
+        config=config,
+        seeds=seeds,
+        streams=rng,
+        learner=model,
+        generator=generator,
+        hits=HitMap(len(seeds), model.pattern_size, world.surface.n_locations),
+        online=PhaseTrace.empty(len(seeds), config.steps),
+        held_out=None,
+    )
+    world.reset("random", [r.start for r in rng])
+    _start_phase(state)
+    return state
+
+
+def _start_phase(state: ExploreState) -> None:
+    state.t = 0
+    state.pattern = state.learner.initial_pattern()
+    state.learner.reset_context()
+
+
+def _freeze(state: ExploreState) -> None:
+    """Learning ends: learner, generator and hit map stop changing (the held-out phase)."""
+    state.learner.learning = state.generator.learning = False
+    state.hits.frozen = True
+
+
+def step(state: ExploreState, world: World, observer: Observer | None = None) -> None:
+    """One step of the current phase, for every hand."""
+    trace = state.online if state.phase == ONLINE else state.held_out
+    t, rngs = state.t, state.phase_rngs()
+    batch, n_actions = world.batch_size, len(world.action_names)
+    learner, generator, hits = state.learner, state.generator, state.hits
+    tried = np.zeros((batch, n_actions), bool)
+    pending = np.ones(batch, bool)
+    x = np.zeros((batch, world.input_size))
+    while pending.any():
+        if tried[pending].all(axis=1).any():
+            raise NoActionAllowed(f"step {t}: a hand has tried every action and none was allowed")
+        hidden, probs = generator.forward(state.pattern)
+        action = sample_untried(probs.numpy(), tried, pending, rngs)
+        percept = world.step(action, active=pending)
+        generator.train(state.pattern, hidden, probs, action, percept.allowed, pending)
+        tried[pending, action[pending]] = True
+        trace.tries[pending, t] += 1
+        x[percept.allowed] = percept.x[percept.allowed]
+        pending &= ~percept.allowed
+    state.pattern, winner = learner.step(x)
+    location = world.locations()
+    posterior = hits.posterior(state.pattern)  # the hit map before this step
+    trace.hit[:, t] = top_h_hit(posterior, location, 1)
+    trace.hit_top[:, t] = top_h_hit(posterior, location, state.config.top_h)
+    trace.d_geodesic[:, t] = expected_geodesic(posterior, location, world.surface.geodesic)
+    trace.location[:, t] = location
+    trace.winner[:, t] = winner
+    hits.add(winner, location)
+    if observer is not None:
+        observer.explore_step(
+            StepView(
+                phase=state.phase,
+                step=state.steps_done,
+                x=x,
+                pattern=state.pattern,
+                winner=winner,
+                location=location,
+                hit=trace.hit[:, t],
+                d_geodesic=trace.d_geodesic[:, t],
+                tries=trace.tries[:, t],
+                hit_map=hits,
             )
-        if progress is not None and ((t + 1) % every == 0 or t + 1 == steps):
-            progress((t + 1) % every or every)
-    return trace
+        )
+    state.t += 1
+
+
+def run(
+    state: ExploreState,
+    world: World,
+    progress: Progress | None = None,
+    observer: Observer | None = None,
+    before_heldout: Callable[[World], None] | None = None,
+    checkpoint: Callable[[ExploreState], None] | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> bool:
+    """Step ``state`` to the end of the run; true when it got there.
+
+    ``observer.explore_step`` sees every step once it is scored (it cannot change the run).
+    ``before_heldout(world)`` is called once learning has stopped, before the held-out phase's
+    reset: an experiment's chance to change the world (stand the object elsewhere).
+    ``checkpoint(state)`` is offered a save after every step, and ``stop()`` true ends the run
+    early (the state is then between two steps, ready to save)."""
+    cfg = state.config
+    while state.phase != DONE:
+        steps = cfg.steps if state.phase == ONLINE else cfg.heldout_steps
+        if state.t >= steps:
+            if state.phase == ONLINE and cfg.heldout_steps:
+                _freeze(state)
+                if before_heldout is not None:
+                    before_heldout(world)
+                world.reset("random", [r.heldout for r in state.streams])
+                state.phase = HELD_OUT
+                state.held_out = PhaseTrace.empty(len(state.seeds), cfg.heldout_steps)
+                _start_phase(state)
+            else:
+                state.phase = DONE
+            continue
+        step(state, world, observer)
+        every = max(1, steps // 200)
+        if progress is not None and (state.t % every == 0 or state.t == steps):
+            progress(state.t % every or every)
+        if checkpoint is not None:
+            checkpoint(state)
+        if stop is not None and stop():
+            return state.phase == DONE
+    return True
 
 
 def _figures(
@@ -246,6 +377,24 @@ def _figures(
     return out
 
 
+def result(state: ExploreState, world: World) -> ExploreResult:
+    """The figures of a finished run."""
+    if state.phase != DONE:
+        raise BadConfig(f"the run has not finished: {state.steps_done} of {state.config.total_steps} steps done")
+    cfg, surface, h = state.config, world.surface, state.config.top_h
+    held = state.held_out
+    return ExploreResult(
+        seeds=state.seeds,
+        config=cfg,
+        chance=chance(surface.geodesic, h),
+        online=_figures(state.online, surface.orbits, surface.geodesic, cfg.window, h),
+        held_out=None if held is None else _figures(held, surface.orbits, surface.geodesic, cfg.heldout_steps, h),
+        online_trace=state.online,
+        held_out_trace=held,
+        hit_map=state.hits.counts.copy(),
+    )
+
+
 def explore(
     make_world: Callable[[list[np.random.Generator]], World],
     seeds: Sequence[int],
@@ -253,56 +402,15 @@ def explore(
     progress: Progress | None = None,
     observer: Observer | None = None,
     before_heldout: Callable[[World], None] | None = None,
+    learner: LearnerFactory | None = None,
 ) -> ExploreResult:
-    """Explore with one hand per seed; ``make_world`` is given each seed's landmark stream.
-
-    ``observer.explore_step`` sees every step once it is scored (it cannot change the run).
-    ``before_heldout(world)`` is called once learning has stopped, before the held-out
-    phase's reset: an experiment's chance to change the world (stand the object elsewhere)."""
+    """Explore with one hand per seed, start to end; ``make_world`` is given each seed's
+    landmark stream. ``learner`` builds the learner (default: ``config.learner``'s); see
+    ``run`` for the other arguments."""
     seeds = [int(s) for s in seeds]
     if not seeds:
         raise BadConfig("need at least one seed")
-    rng: list[Streams] = [streams(s) for s in seeds]
-    world = make_world([r.landmarks for r in rng])
-    if world.batch_size != len(seeds):
-        raise BadConfig(f"the world holds {world.batch_size} hands for {len(seeds)} seeds")
-    msom = make_learner(
-        config.learner,
-        config.msom,
-        config.hopfield,
-        world.input_size,
-        len(world.action_names),
-        [r.msom for r in rng],
-        config.clone,
-    )
-    generator = ActionGenerator(
-        config.generator, msom.pattern_size, len(world.action_names), [r.generator_seed for r in rng]
-    )
-    hits = HitMap(len(seeds), msom.pattern_size, world.surface.n_locations)
-    surface, h = world.surface, config.top_h
-
-    world.reset("random", [r.start for r in rng])
-    online = _run_phase(
-        world, msom, generator, hits, config.steps, [r.actions for r in rng], h, progress, observer, "online"
-    )
-    held = None
-    if config.heldout_steps:
-        msom.learning = generator.learning = False
-        hits.frozen = True
-        if before_heldout is not None:
-            before_heldout(world)
-        world.reset("random", [r.heldout for r in rng])
-        rngs = [r.heldout for r in rng]
-        held = _run_phase(
-            world, msom, generator, hits, config.heldout_steps, rngs, h, progress, observer, "held-out", config.steps
-        )
-    return ExploreResult(
-        seeds=seeds,
-        config=config,
-        chance=chance(surface.geodesic, h),
-        online=_figures(online, surface.orbits, surface.geodesic, config.window, h),
-        held_out=None if held is None else _figures(held, surface.orbits, surface.geodesic, config.heldout_steps, h),
-        online_trace=online,
-        held_out_trace=held,
-        hit_map=hits.counts.copy(),
-    )
+    world = make_world([streams(s).landmarks for s in seeds])
+    state = new_state(world, seeds, config, learner)
+    run(state, world, progress, observer, before_heldout)
+    return result(state, world)

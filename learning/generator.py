@@ -1,6 +1,6 @@
 """The next-action generator: an MLP from the MSOM pattern to one probability per action.
 
-A batch of independent networks (one per hand, ``learning.mlp.BatchedMLP``) with a
+A batch of independent networks (one per hand, ``learning.networks.BatchedMLP``) with a
 hand-written update: each training signal is the binary cross-entropy of *one* output (the
 action just tried) against 1 (it was allowed) or 0 (it was not), so the backward pass touches
 one output column. The update is checked against torch autograd in the tests.
@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 import torch
 
-from learning.mlp import BatchedMLP
+from learning.networks import BatchedMLP
 
 
 @dataclasses.dataclass(frozen=True)
@@ -35,7 +35,7 @@ class ActionGenerator:
     """A batch of MLPs ``pattern -> tanh(W1 p + b1) -> sigmoid(W2 h + b2)``.
 
     The output layer starts at zero, so every action has probability 0.5 before training and
-    sampling proportional to the outputs is uniform, as MODEL.md asks.
+    sampling proportional to the outputs is uniform (docs/model.md section 6).
     """
 
     def __init__(self, config: GeneratorConfig, pattern_size: int, n_actions: int, seeds: Sequence[int]):

@@ -1,7 +1,7 @@
 """The paper's place metrics (section 3): hit map, p(l), P_max and top-h, D_geodesic.
 
 Also the two reference levels every table shows beside them: chance, and the symmetry
-ceiling of MODEL.md section 6 (what no learner can beat from egocentric input alone).
+ceiling of docs/model.md section 6 (what no learner can beat from egocentric input alone).
 """
 
 from __future__ import annotations
@@ -30,6 +30,12 @@ class HitMap:
     def posterior(self, pattern: np.ndarray) -> np.ndarray:
         """Eq. (9): p(l_o) = sum_i p(l_o | u_i) p_i, ``[B, p]``."""
         return np.einsum("bn,bnp->bp", pattern, self._given_unit)
+
+    def load(self, counts: np.ndarray) -> None:
+        """Counts from a checkpoint; eq. (8) worked out again from them, as ``add`` keeps it."""
+        self.counts[...] = counts
+        totals = self.counts.sum(axis=2, keepdims=True)
+        self._given_unit = np.where(totals > 0, self.counts / np.maximum(totals, 1), 1.0 / self.counts.shape[2])
 
     def add(self, winner: np.ndarray, location: np.ndarray) -> None:
         """Count one step per hand: its winner and its actual location."""

@@ -15,16 +15,16 @@ import time
 
 import numpy as np
 
-from haptics.box import draw_landmarks, parse_object
-from haptics.reference import reference_world
-from learning.clone import CloneConfig, CloneHMM, fit
+from haptics.objects import draw_landmarks, parse_object
+from haptics.worlds import reference_world
+from learning.learners.clone import CloneConfig, CloneHMM, fit
 
 
-def walk(obj: str, hand: str, k: int, steps: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, int, int]:
+def walk(obj: str, hand: str, landmarks: int, steps: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, int, int]:
     """(events, symbols, number of symbols, number of events) felt on a random walk."""
-    box = parse_object(obj)
+    shape = parse_object(obj)
     rng = np.random.default_rng(seed)
-    world = reference_world(box, hand, [draw_landmarks(box.n_locations, k, rng)])
+    world = reference_world(shape, hand, [draw_landmarks(shape.n_locations, landmarks, rng)])
     world.reset("random", [rng])
     n_events = len(world.action_names)
     first = world.step(np.array([0]))

@@ -16,9 +16,8 @@ import time
 import gymnasium as gym
 import numpy as np
 
-import haptics.envs  # noqa: F401 - registers the environments
-from haptics.box import Box
-from haptics.worlds import world_factory
+import studies.envs  # noqa: F401 - registers the environments
+from haptics.worlds import WorldFactory, WorldSpec
 
 
 def rate(n: int, run) -> float:
@@ -36,7 +35,7 @@ def main() -> None:
     rng = np.random.default_rng(0)
     actions = rng.integers(10, size=(args.steps, args.envs))
 
-    world = world_factory(Box((2, 2, 2)), "articulated", "reference", 0)([np.random.default_rng(0)])
+    world = WorldFactory(WorldSpec())([np.random.default_rng(0)])
     world.reset("rl")
 
     def bare():
@@ -60,7 +59,7 @@ def main() -> None:
     env = gym.make("haptics/Reach-v0", observation="msom")
     rows.append(("... observation='msom'", rate(args.steps, lambda: single(env, args.steps))))
     for kind in ("sync", "async"):
-        make = [lambda: gym.make("haptics.envs:haptics/Reach-v0")] * args.envs  # imports the module in workers
+        make = [lambda: gym.make("studies.envs:haptics/Reach-v0")] * args.envs  # imports the module in workers
         vec = gym.vector.SyncVectorEnv(make) if kind == "sync" else gym.vector.AsyncVectorEnv(make, context="spawn")
         vec.reset(seed=0)
         n = args.steps // args.envs

@@ -11,16 +11,16 @@ import time
 
 import torch
 
-from haptics.box import draw_landmarks, parse_object
-from haptics.reference import reference_world
+from haptics.objects import draw_landmarks, parse_object
+from haptics.worlds import reference_world
 from learning.explore import ExploreConfig, explore
 
 
-def rate(box, hand: str, k: int, seeds: list[int], steps: int) -> float:
+def rate(obj, hand: str, landmarks: int, seeds: list[int], steps: int) -> float:
     """Seed-steps per second of online exploration (no held-out phase)."""
 
     def make(rngs):
-        return reference_world(box, hand, [draw_landmarks(box.n_locations, k, r) for r in rngs])
+        return reference_world(obj, hand, [draw_landmarks(obj.n_locations, landmarks, r) for r in rngs])
 
     config = ExploreConfig(steps=steps, window=min(1000, steps), heldout_steps=0)
     start = time.perf_counter()
@@ -37,10 +37,10 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=30)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    box = parse_object(args.object)
-    one = rate(box, args.hand, args.landmarks, [0], args.steps)
-    many = rate(box, args.hand, args.landmarks, list(range(args.batch)), args.steps)
-    print(f"explore {box.name} {args.hand} K={args.landmarks}, {args.steps} steps, 1 thread")
+    obj = parse_object(args.object)
+    one = rate(obj, args.hand, args.landmarks, [0], args.steps)
+    many = rate(obj, args.hand, args.landmarks, list(range(args.batch)), args.steps)
+    print(f"explore {obj.name} {args.hand} K={args.landmarks}, {args.steps} steps, 1 thread")
     print(f"  1 seed:          {one:10.0f} steps/s")
     print(f"  {args.batch} seeds batched: {many:10.0f} seed-steps/s ({many / args.batch:.0f} batched steps/s)")
     print(f"  ratio batched / single: {many / one:.1f}x")

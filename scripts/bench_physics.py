@@ -17,7 +17,7 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "disable")
 
-from haptics.box import parse_object
+from haptics.objects import parse_object
 from haptics.physics import PhysicalHands
 from haptics.rules import ArticulatedRules
 
@@ -43,9 +43,9 @@ def main() -> None:
         bench(parse_object(args.object), batch, max(1, args.actions // batch))
 
 
-def bench(box, batch: int, actions: int) -> None:
-    rules = ArticulatedRules(box)
-    hands = PhysicalHands(box, [()] * batch)
+def bench(obj, batch: int, actions: int) -> None:
+    rules = ArticulatedRules(obj)
+    hands = PhysicalHands(obj, [()] * batch)
     hands.place([rules.start()] * batch)
     rng = np.random.default_rng(0)
     steps0 = hands.stats.physics_steps
@@ -59,7 +59,7 @@ def bench(box, batch: int, actions: int) -> None:
     bound = 1.0 / (steps_per_action * t_step)
     rate = n / wall
     s = hands.stats
-    print(f"physics {box.name}, {batch} hand(s) x {actions} uniformly random actions, one core")
+    print(f"physics {obj.name}, {batch} hand(s) x {actions} uniformly random actions, one core")
     shares = f"allowed {s.allowed / s.actions:.2f}, blocked {s.blocked / s.actions:.2f}"
     print(f"  {shares}, lost contact {s.lost_contact / s.actions:.2f}, faults {s.faults}")
     print(f"  physics steps per action {steps_per_action:.1f}; raw mj_step {t_step * 1e6:.1f} us")

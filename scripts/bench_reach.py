@@ -1,8 +1,8 @@
 """Benchmark: stage-2 seed-steps per second of the fast paths against the plain loop.
 
 All start from the same frozen state (stage 1 run once, for every seed) on the cube: the
-compiled loop (``learning.fused``, one C loop per hand, hands on all cores), the batched torch
-step (``learning.reach.stage2_step``, one thread) and the plain loop (``learning.reach.run_naive``:
+compiled loop (``learning.reach.compiled``, one C loop per hand, hands on all cores), the batched torch
+step (``learning.reach.stage2.stage2_step``, one thread) and the plain loop (``learning.reach.naive.run_naive``:
 one seed at a time, torch modules and autograd), the reference the tests hold both to. Usage:
     python scripts/bench_reach.py [--seeds 30] [--epochs 300] [--torch-epochs 60] [--naive-seeds 2]
 """
@@ -17,10 +17,10 @@ import time
 import numpy as np
 import torch
 
-from haptics.box import draw_landmarks, parse_object
-from haptics.reference import reference_world
-from learning import fused
+from haptics.objects import draw_landmarks, parse_object
+from haptics.worlds import reference_world
 from learning.reach import ReachConfig, freeze, new_state, run, run_naive, stage1_step
+from learning.reach import compiled as fused
 from learning.seeding import streams
 
 
@@ -33,10 +33,10 @@ def main() -> None:
     parser.add_argument("--mode", default="paper")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    box = parse_object("cube")
+    obj = parse_object("cube")
     seeds = list(range(args.seeds))
     landmarks = [draw_landmarks(24, 0, streams(s).landmarks) for s in seeds]
-    world = reference_world(box, "articulated", landmarks)
+    world = reference_world(obj, "articulated", landmarks)
     world.reset("rl")
     config = ReachConfig(epochs=50 + args.epochs, representation_epochs=50, mode=args.mode)
     state = new_state(world, seeds, config)
@@ -66,7 +66,7 @@ def main() -> None:
     twin.config = short
     twin.seeds, twin.epoch = twin.seeds[:k], twin.epoch[:k]
     start = time.perf_counter()
-    naive = run_naive(twin, [reference_world(box, "articulated", [landmarks[b]]) for b in range(k)])
+    naive = run_naive(twin, [reference_world(obj, "articulated", [landmarks[b]]) for b in range(k)])
     naive_rate = rate(naive, start)
     n = 50 + args.torch_epochs
     same = np.array_equal(compiled.attempts[:k, :n], naive.attempts[:k, :n]) and np.array_equal(

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import torch
 
-from haptics.box import draw_landmarks, parse_object
-from haptics.mujoco_world import MuJoCoWorld
+from haptics.objects import draw_landmarks, parse_object
 from haptics.recording import Recorder
+from haptics.worlds import MuJoCoWorld
 from learning.explore import ExploreConfig, explore
 
 
@@ -29,7 +29,7 @@ def main() -> None:
     parser.add_argument("--landmarks", type=int, default=4)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    box = parse_object("cube")
+    obj = parse_object("cube")
     config = ExploreConfig(steps=args.steps, heldout_steps=0)
     seeds = list(range(args.seeds))
 
@@ -37,7 +37,7 @@ def main() -> None:
         recorder = None if path is None else Recorder(path, "explore", {"bench": True})
 
         def make_world(rngs):
-            world = MuJoCoWorld(box, [draw_landmarks(box.n_locations, args.landmarks, r) for r in rngs])
+            world = MuJoCoWorld(obj, [draw_landmarks(obj.n_locations, args.landmarks, r) for r in rngs])
             if recorder is not None:
                 recorder.attach(world)
             return world

@@ -15,9 +15,8 @@ from collections import deque
 
 import numpy as np
 
-from haptics.box import parse_object
-from haptics.rules import ArticulatedRules
-from haptics.table import REFUSED, compile_rules
+from haptics.objects import parse_object
+from haptics.rules import REFUSED, ArticulatedRules, compile_rules
 
 
 def distances_to_goal(table) -> np.ndarray:

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from learning.plots import reach_figure
-from learning.report import reach_summary, reach_table
+from studies.figures import reach_figure
+from studies.summaries import reach_summary, reach_table
 
 
 def load(run: Path) -> tuple[dict, np.ndarray]:

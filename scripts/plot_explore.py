@@ -9,7 +9,7 @@ import json
 import sys
 from pathlib import Path
 
-from learning.plots import landmark_figure
+from studies.figures import landmark_figure
 
 
 def main(argv: list[str]) -> int:

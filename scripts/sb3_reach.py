@@ -21,8 +21,6 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
 
 def parse_args(argv=None) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -48,7 +46,7 @@ def ppo_attempts(seed: int, timesteps: int, landmarks: int) -> np.ndarray:
     from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.monitor import Monitor
 
-    import haptics.envs  # noqa: F401 - registers the environments
+    import studies.envs  # noqa: F401 - registers the environments
 
     env = Monitor(gym.make("haptics/Reach-v0", observation="msom", seed=seed, landmarks=landmarks))
     model = PPO("MlpPolicy", env, seed=seed, gamma=0.95, n_steps=1024, batch_size=64, ent_coef=0.01, verbose=0)
@@ -57,13 +55,11 @@ def ppo_attempts(seed: int, timesteps: int, landmarks: int) -> np.ndarray:
     return np.array(env.get_episode_lengths(), dtype=np.int64)
 
 
-def ours(seeds: list[int], timesteps: int, landmarks: int, mode: str) -> np.ndarray:
-    from haptics.box import Box
-    from haptics.worlds import world_factory
+def ours(factory, seeds: list[int], timesteps: int, mode: str) -> np.ndarray:
     from learning.reach import ReachConfig, reach
 
     config = ReachConfig(epochs=50 + timesteps // 8 + 1, mode=mode)  # an epoch is at least 8 attempts
-    result = reach(world_factory(Box((2, 2, 2)), "articulated", "reference", landmarks), seeds, config)
+    result = reach(factory, seeds, config)
     return result.attempts[:, config.representation_epochs :]
 
 
@@ -74,12 +70,10 @@ def main(argv=None) -> int:
     except ImportError:
         print("stable-baselines3 is not installed: pip install -e '.[rl]'", file=sys.stderr)
         return 2
-    from haptics.box import Box
-    from haptics.rules import ArticulatedRules
-    from haptics.table import compile_rules
-    from haptics.worlds import world_factory
-    from learning.reach import random_walk_with_memory
+    from haptics.worlds import WorldFactory, WorldSpec
+    from studies.pipeline import baseline, optimum
 
+    factory = WorldFactory(WorldSpec(object="cube", landmarks=args.landmarks))
     seeds = list(range(args.seeds))
     started = time.perf_counter()
     ppo = []
@@ -89,23 +83,17 @@ def main(argv=None) -> int:
         ppo.append(budget_median(lengths, args.timesteps, args.last))
         print(f"seed {s}: PPO {ppo[-1]:.1f} attempts ({len(lengths)} epochs, {time.perf_counter() - t:.0f} s)")
     t = time.perf_counter()
-    ac_rows = ours(seeds, args.timesteps, args.landmarks, args.mode)
+    ac_rows = ours(factory, seeds, args.timesteps, args.mode)
     ac = [budget_median(row, args.timesteps, args.last) for row in ac_rows]
     ac_s = time.perf_counter() - t
-    cube = Box((2, 2, 2))
-    walk_attempts, _ = random_walk_with_memory(
-        lambda n: world_factory(cube, "articulated", "reference", 0)([np.random.default_rng(0)] * n),
-        seeds,
-        args.timesteps // 8 + 1,
-        100,
-    )
+    walk_attempts, _ = baseline(factory, seeds, args.timesteps // 8 + 1, 100)
     walk = [budget_median(row, args.timesteps, args.last) for row in walk_attempts]
-    optimum = len(compile_rules(ArticulatedRules(cube)).shortest_to_goal())
+    best = optimum(factory)
     result = {
         "timesteps": args.timesteps,
         "seeds": seeds,
         "landmarks": args.landmarks,
-        "optimum": optimum,
+        "optimum": best,
         "ppo": {"median_attempts": float(np.median(ppo)), "per_seed": ppo},
         "actor_critic": {"mode": args.mode, "median_attempts": float(np.median(ac)), "per_seed": ac, "wall_s": ac_s},
         "random_walk": {"median_attempts": float(np.median(walk)), "per_seed": walk},
@@ -116,7 +104,7 @@ def main(argv=None) -> int:
     print(f"  PPO (stable-baselines3, on the frozen MSOM pattern)  {result['ppo']['median_attempts']:.1f}")
     print(f"  our actor-critic ({args.mode} mode)                   {result['actor_critic']['median_attempts']:.1f}")
     print(f"  random walk with memory                            {result['random_walk']['median_attempts']:.1f}")
-    print(f"  optimum (shortest legal sequence)                  {optimum}")
+    print(f"  optimum (shortest legal sequence)                  {best}")
     if args.json is not None:
         args.json.write_text(json.dumps(result, indent=2) + "\n")
     return 0

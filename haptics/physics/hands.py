@@ -1,0 +1,625 @@
+"""Physical hands: a batch of palm/finger hands in MuJoCo, each on its own copy of the object.
+
+An action is an open-loop servo trajectory (``haptics.physics.motion``) run in C by
+``mujoco.rollout``, all hands of the batch at once. Whether it was possible is read from the
+sensors alone: the pose servos' tracking error (blocked) and the touch sensors after the hold
+(contact lost). A refused action is undone by restoring the physics state saved before it.
+What the hand feels (slip event, bent bit, contacts, landmarks) comes from sensors and
+contacts; the ground-truth square comes from the contact points and goes to observers only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+
+import mujoco
+import mujoco.rollout
+import numpy as np
+
+from haptics.objects.box import Box, face_normal
+from haptics.objects.polycube import Polycube
+from haptics.physics.motion import MotionConfig, Pose, compose, measured_state, nominal_pose, trajectories
+from haptics.physics.placement import Placement
+from haptics.physics.scene import HAND_PREFIX, SceneConfig, build_model
+from haptics.physics.slip import NONE, SlipConfig, SlipFeatures, classify, integrate
+from haptics.rules.hands import HandState
+
+STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+CONTROL = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_MOCAP_POS | mujoco.mjtState.mjSTATE_MOCAP_QUAT
+WATCHED_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_CONTACTFULL,
+    mujoco.mjtWarning.mjWARN_CNSTRFULL,
+)
+"""MuJoCo warnings that mean the physics can no longer be trusted."""
+
+CONTACT_TOLERANCE = 0.003
+"""Distance, in metres, within which a contact point counts as lying on a face."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PhysicsConfig:
+    """The physical world's settings."""
+
+    scene: SceneConfig = dataclasses.field(default_factory=SceneConfig)
+    motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
+    slip: SlipConfig = dataclasses.field(default_factory=SlipConfig)
+    early_check: float = 0.06
+    """Time into a move, in seconds, at which blocked hands stop (the rest run on)."""
+
+
+class HandTooLarge(ValueError):
+    """The object's cells are smaller than the hand's pads: the hand cannot work on it."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Outcome:
+    """What one hand's action did, as the sensors report it (plus ground truth, apart)."""
+
+    allowed: bool
+    reason: str
+    """``moved``, ``blocked`` (tracking error), ``lost_contact`` or ``fault`` (physics blow-up)."""
+    slip: int
+    """The slip event: an action index, or ``slip.NONE``."""
+    bent: int
+    """1 when the hinge sensor reads more than 45 degrees."""
+    contacts: tuple[int, int]
+    """Touch bits (palm, finger) after the hold."""
+    landmarks: tuple[int, ...]
+    """Indices of the landmark bits touched by either pad."""
+    location: int | None
+    """Ground truth: the square under the palm's contact, else the finger's (observers only)."""
+    measured: HandState
+    """Ground truth: the discrete state nearest the measured palm pose (for checking only)."""
+    palm_position: np.ndarray | None = None
+    """The palm's centre in the world frame, metres (not object-centred: for the control feed)."""
+
+
+@dataclasses.dataclass
+class PhysicsStats:
+    """Counters of a physical world's run."""
+
+    actions: int = 0
+    allowed: int = 0
+    blocked: int = 0
+    lost_contact: int = 0
+    faults: int = 0
+    physics_steps: int = 0
+
+
+@dataclasses.dataclass(frozen=True)
+class Frame:
+    """One motion of the traced hand (``PhysicalHands.traced``), kept for observers."""
+
+    action: int
+    reason: str
+    """``moved``, ``blocked``, ``lost_contact`` or ``fault``."""
+    slip: int
+    """The slip event it was felt as (``NONE`` when refused)."""
+    features: SlipFeatures | None
+    """What the slip discretiser integrated (None when refused)."""
+    states: np.ndarray
+    """``[k, nstate]`` states along the motion, every ``frame_every`` physics steps, the last included."""
+    final: np.ndarray
+    """The state the hand is in afterwards (the start again when refused)."""
+    duration: float
+    """Simulated seconds of the motion."""
+
+
+def _slices(model: mujoco.MjModel) -> dict[str, slice]:
+    out = {}
+    for i in range(model.nsensor):
+        name = model.sensor(i).name.removeprefix(HAND_PREFIX)
+        out[name] = slice(model.sensor_adr[i], model.sensor_adr[i] + model.sensor_dim[i])
+    return out
+
+
+class PhysicalHands:
+    """A batch of hands; hand ``b`` explores a copy of ``obj`` with landmark squares ``landmarks[b]``."""
+
+    def __init__(
+        self,
+        obj: Box,
+        landmarks: Sequence[Sequence[int]],
+        config: PhysicsConfig | None = None,
+        placement: Placement | None = None,
+    ):
+        self.obj = obj
+        self.config = config = config or PhysicsConfig()
+        cache: dict[tuple[int, ...], mujoco.MjModel] = {}
+        self.landmarks = [tuple(int(x) for x in lm) for lm in landmarks]
+        for lm in self.landmarks:
+            if lm not in cache:
+                cache[lm] = build_model(obj, lm, config.scene)
+        self.models = [cache[lm] for lm in self.landmarks]
+        m = self.models[0]
+        self._data = {id(mm): mujoco.MjData(mm) for mm in cache.values()}
+        self._rollout_data = mujoco.MjData(m)
+        self._s = _slices(m)
+        self._pose_index = np.array([self._s[f"pose_{k}"].start for k in ("x", "y", "z", "rx", "ry", "rz")])
+        self._hinge_index = self._s["bend"].start
+        self.cell = config.scene.cell
+        self.pad_half = float(m.geom(HAND_PREFIX + "palm").size[2])
+        pad_edge = 2 * float(m.geom(HAND_PREFIX + "palm").size[0])
+        if pad_edge >= self.cell:
+            raise HandTooLarge(
+                f"the hand's pads are {pad_edge * 100:.1f} cm; cells of {self.cell * 100:.1f} cm are too small"
+            )
+        self._root = m.joint(HAND_PREFIX + "root").qposadr[0]
+        self._bend = m.joint(HAND_PREFIX + "bend").qposadr[0]
+        self._palm_geom = m.geom(HAND_PREFIX + "palm").id
+        self._finger_geom = m.geom(HAND_PREFIX + "finger").id
+        self._object_geom = m.geom("object").id
+        cell_geoms = [g for g in range(m.ngeom) if m.geom(g).name.startswith(("object_cell", "object_part"))]
+        self._object_geoms = np.array(cell_geoms or [self._object_geom])  # what the hand collides with
+        self._pads = np.array([self._palm_geom, self._finger_geom])
+        self._landmark_geoms = [
+            [mm.geom(f"landmark{j}").id for j in range(len(lm))]
+            for mm, lm in zip(self.models, self.landmarks, strict=True)
+        ]
+        self._palm_site = m.site(HAND_PREFIX + "palm").id
+        kp = m.actuator_gainprm[:, 0].copy()
+        kv = -m.actuator_biasprm[:, 2].copy()
+        self._ff = kv / kp  # feed-forward: a target moving at v is commanded ahead by (kv / kp) v
+        hinge_point = m.body(HAND_PREFIX + "finger").pos.copy()
+        self._traj = trajectories(config.motion, config.scene.timestep, self.cell, hinge_point)
+        self._ctrl = np.stack(
+            [
+                np.concatenate(
+                    [
+                        t.pos + self._ff[0:3] * t.vel,
+                        t.rotvec + self._ff[3:6] * t.angvel,
+                        (t.hinge + self._ff[6] * t.hinge_vel)[:, None],
+                    ],
+                    axis=1,
+                )
+                for t in self._traj
+            ]
+        )  # [A, n, 7], hinge column relative to the commanded hinge
+        self._targets = np.stack([np.concatenate([t.pos, t.rotvec, t.hinge[:, None]], axis=1) for t in self._traj])
+        self.n_steps = self._ctrl.shape[1]
+        self._n_early = min(self.n_steps, max(1, round(config.early_check / config.scene.timestep)))
+        self._n_read = max(1, round(config.motion.read_time / config.scene.timestep))
+        self.nstate = mujoco.mj_stateSize(m, STATE)
+        self.state = np.zeros((len(self.models), self.nstate))
+        self._good = np.zeros_like(self.state)
+        self.poses: list[Pose | None] = [None] * len(self.models)
+        self.contacts = np.zeros((len(self.models), 2), dtype=np.int64)
+        self._last: list[Outcome | None] = [None] * len(self.models)
+        self.stats = PhysicsStats()
+        self.traced: int | None = None
+        """A hand whose motions are kept in ``frames`` (for recordings); None keeps nothing."""
+        self.frame_every = 20
+        """Physics steps between the states a ``Frame`` keeps."""
+        self.frames: list[Frame] = []
+        """The traced hand's motions since an observer last emptied the list."""
+        self._scratch: dict[int, mujoco.MjData] = {}
+        self.placement = Placement()
+        """Where the object stands; the hands' poses are kept in the object's frame."""
+        self._object_body = m.body("object").id
+        if placement is not None:
+            self.set_placement(placement)
+
+    @property
+    def batch_size(self) -> int:
+        return len(self.models)
+
+    def set_placement(self, placement: Placement) -> None:
+        """Stand the object at ``placement`` (place the hands again afterwards)."""
+        self.placement = placement
+        for m in {id(mm): mm for mm in self.models}.values():
+            m.body_pos[self._object_body] = placement.pos
+            m.body_quat[self._object_body] = placement.quat()
+
+    # -- checkpoints -------------------------------------------------------------------------
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Everything that changes as the hands act, as plain arrays (for checkpoints): the
+        physics states, the commanded poses, the touch bits, the object's pose, the counters."""
+        placed = np.array([p is not None for p in self.poses])
+        poses = [p if p is not None else Pose(np.zeros(3), np.eye(3), 0.0) for p in self.poses]
+        return {
+            "state": self.state.copy(),
+            "good": self._good.copy(),
+            "contacts": self.contacts.copy(),
+            "placed": placed,
+            "pose_pos": np.stack([p.pos for p in poses]),
+            "pose_rot": np.stack([p.rot for p in poses]),
+            "pose_hinge": np.array([p.hinge for p in poses], dtype=np.float64),
+            "placement_pos": np.asarray(self.placement.pos, dtype=np.float64),
+            "placement_rot": np.asarray(self.placement.rot, dtype=np.float64),
+            "stats": np.array(dataclasses.astuple(self.stats), dtype=np.int64),
+        }
+
+    def restore(self, snapshot: dict[str, np.ndarray]) -> None:
+        """Back to a ``snapshot`` of hands built for the same object and landmarks."""
+        state = np.asarray(snapshot["state"], dtype=np.float64)
+        if state.shape != self.state.shape:
+            raise ValueError(f"a snapshot of other hands: physics state {state.shape}, expected {self.state.shape}")
+        self.set_placement(Placement(np.array(snapshot["placement_pos"]), np.array(snapshot["placement_rot"])))
+        self.state[...] = state
+        self._good[...] = snapshot["good"]
+        self.contacts[...] = snapshot["contacts"]
+        self.poses = [
+            Pose(pos.copy(), rot.copy(), float(hinge)) if placed else None
+            for placed, pos, rot, hinge in zip(
+                snapshot["placed"], snapshot["pose_pos"], snapshot["pose_rot"], snapshot["pose_hinge"], strict=True
+            )
+        ]
+        self.stats = PhysicsStats(*(int(v) for v in snapshot["stats"]))
+        # What each hand last felt follows from its state, pose and touch bits (as ``act`` found it).
+        self._last = [
+            self._observe(b, contacts=(int(self.contacts[b, 0]), int(self.contacts[b, 1])))
+            if self.poses[b] is not None
+            else None
+            for b in range(self.batch_size)
+        ]
+
+    # -- placing -----------------------------------------------------------------------------
+
+    def place(
+        self,
+        states: Sequence[HandState],
+        rows: Sequence[int] | None = None,
+        jitter: np.random.Generator | None = None,
+    ) -> list[Outcome]:
+        """Put hands at the nominal poses of discrete states, pressed on, and let them settle.
+
+        With ``jitter``, each hand starts slightly off its pose (``MotionConfig.jitter_*``) and
+        settles from there: the perturbed starts of a physics-checked table.
+        """
+        rows = list(range(self.batch_size)) if rows is None else list(rows)
+        if len(rows) != len(states):
+            raise ValueError(f"{len(states)} states for {len(rows)} hands")
+        return self.place_poses([nominal_pose(s, self.cell, self.pad_half) for s in states], rows, jitter)
+
+    def place_poses(
+        self, poses: Sequence[Pose], rows: Sequence[int], jitter: np.random.Generator | None = None
+    ) -> list[Outcome]:
+        """Put hands ``rows`` at commanded ``poses``, pressed on, and let them settle."""
+        mc = self.config.motion
+        n_settle = max(1, round(mc.settle_time / self.config.scene.timestep))
+        out = []
+        for b, pose in zip(rows, poses, strict=True):
+            m = self.models[b]
+            d = self._data[id(m)]
+            mujoco.mj_resetData(m, d)
+            seen = self.placement.to_world(pose)
+            pos, quat, hinge = seen.pos - mc.press * seen.rot[:, 2], seen.quat(), pose.hinge
+            if jitter is not None:
+                shift = jitter.uniform(-1, 1, size=2) * mc.jitter_position
+                pos = pos + seen.rot[:, 0] * shift[0] + seen.rot[:, 1] * shift[1]
+                turn = np.zeros(4)
+                mujoco.mju_axisAngle2Quat(turn, seen.rot[:, 2].copy(), jitter.uniform(-1, 1) * mc.jitter_rotation)
+                mujoco.mju_mulQuat(quat, turn, quat.copy())
+                hinge = hinge + jitter.uniform(-1, 1) * mc.jitter_rotation
+            d.qpos[self._root : self._root + 3] = pos
+            d.qpos[self._root + 3 : self._root + 7] = quat
+            d.qpos[self._bend] = hinge
+            self._hold(d, pose)
+            mujoco.mj_step(m, d, nstep=n_settle)
+            self.stats.physics_steps += n_settle
+            mujoco.mj_getState(m, d, self.state[b], STATE)
+            self._good[b] = self.state[b]
+            self.poses[b] = pose
+            obs = self._observe(b)
+            self._last[b] = obs
+            self.contacts[b] = obs.contacts
+            out.append(obs)
+        return out
+
+    def _hold(self, d: mujoco.MjData, pose: Pose) -> None:
+        """Servo targets that hold ``pose``: the anchor on it, the palm pressed on, the finger resting."""
+        mc = self.config.motion
+        seen = self.placement.to_world(pose)
+        d.mocap_pos[0], d.mocap_quat[0] = seen.pos, seen.quat()
+        d.ctrl[:] = 0.0
+        d.ctrl[2] = -mc.press
+        d.ctrl[6] = pose.hinge + mc.finger_bias
+
+    # -- acting ------------------------------------------------------------------------------
+
+    def _plan(self, rows: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[Pose]]:
+        """Per hand: controls ``[n, 14]`` (servo targets with feed-forward, then the anchor's
+        pose), servo targets ``[n, 7]`` in the anchor frame, and the commanded pose after."""
+        mc = self.config.motion
+        ctrl = np.zeros((len(rows), self.n_steps, 14))
+        ends = []
+        for i, (b, a) in enumerate(zip(rows, actions, strict=True)):
+            pose = self.poses[b]
+            assert pose is not None, "place the hand before acting"
+            ctrl[i, :, :7] = self._ctrl[a]
+            ctrl[i, :, 6] += pose.hinge + mc.finger_bias
+            seen = self.placement.to_world(pose)
+            ctrl[i, :, 7:10] = seen.pos
+            ctrl[i, :, 10:14] = seen.quat()
+            ends.append(compose(pose, self._traj[a]))
+        return ctrl, self._targets[actions], ends
+
+    def _rollout(self, rows: np.ndarray, start: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+        d = self._rollout_data
+        before = [d.warning[w].number for w in WATCHED_WARNINGS]
+        states, sensors = mujoco.rollout.rollout([self.models[b] for b in rows], d, start, ctrl, control_spec=CONTROL)
+        warned = [d.warning[w].number for w in WATCHED_WARNINGS] != before
+        self.stats.physics_steps += len(rows) * ctrl.shape[1]
+        return states, sensors, warned
+
+    def _tracking_error(self, sensors: np.ndarray, targets: np.ndarray, hinge0: np.ndarray) -> np.ndarray:
+        """Per hand, whether the servos lost track (blocked) at any step of ``sensors``."""
+        mc = self.config.motion
+        pose = sensors[..., self._pose_index]
+        pos, rot = pose[..., 0:3], pose[..., 3:6]
+        hinge = sensors[..., self._hinge_index]
+        e_pos = np.linalg.norm(pos - targets[..., 0:3], axis=-1).max(axis=-1) / self.cell
+        e_rot = np.linalg.norm(rot - targets[..., 3:6], axis=-1).max(axis=-1)
+        e_hinge = np.abs(hinge - (hinge0[:, None] + targets[..., 6])).max(axis=-1)
+        return (e_pos > mc.blocked_position) | (e_rot > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
+
+    def act(self, actions: np.ndarray, active: np.ndarray | None = None) -> list[Outcome | None]:
+        """Try ``actions[b]`` on each active hand; inactive hands get None and do not move."""
+        actions = np.asarray(actions, dtype=np.int64)
+        active = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
+        rows = np.flatnonzero(active)
+        out: list[Outcome | None] = [None] * self.batch_size
+        if rows.size == 0:
+            return out
+        acts = actions[rows]
+        ctrl, targets, ends = self._plan(rows, acts)
+        hinge0 = np.array([self.poses[b].hinge for b in rows])
+        start = self.state[rows]
+        n1 = self._n_early
+        states1, sensors1, warned1 = self._rollout(rows, start, ctrl[:, :n1])
+        blocked = self._tracking_error(sensors1, targets[:, :n1], hinge0)
+        go = np.flatnonzero(~blocked & np.isfinite(states1[:, -1]).all(axis=1))
+        sensors = np.full((len(rows), self.n_steps, sensors1.shape[2]), np.nan)
+        sensors[:, :n1] = sensors1
+        final = states1[:, -1].copy()
+        warned2 = False
+        if go.size and n1 < self.n_steps:
+            states2, sensors2, warned2 = self._rollout(rows[go], states1[go, -1], ctrl[go, n1:])
+            sensors[go, n1:] = sensors2
+            final[go] = states2[:, -1]
+            blocked[go] = self._tracking_error(sensors2, targets[go, n1:], hinge0[go])
+        warned = warned1 or warned2
+        mc, s = self.config.motion, self._s
+        features_of: dict[int, SlipFeatures] = {}
+        for i, b in enumerate(rows):
+            self.stats.actions += 1
+            fault = not (np.isfinite(final[i]).all() and np.isfinite(sensors[i, :n1]).all())
+            if warned and not fault:
+                # A warning names no trajectory: re-check this one's state for a reset or a jump.
+                fault = bool(np.abs(final[i] - start[i]).max() > 10 * self.cell)
+            if fault:
+                self.stats.faults += 1
+                self.state[b] = self._good[b]  # the last state the sensors vouched for
+                out[b] = self._refused(b, "fault")
+                continue
+            if blocked[i]:
+                self.stats.blocked += 1
+                out[b] = self._refused(b, "blocked")
+                continue
+            tail = sensors[i, -self._n_read :]
+            contacts = (
+                int(tail[:, s["palm_touch"]].mean() > mc.touch_threshold),
+                int(tail[:, s["finger_touch"]].mean() > mc.touch_threshold),
+            )
+            if contacts == (0, 0):
+                self.stats.lost_contact += 1
+                out[b] = self._refused(b, "lost_contact")
+                continue
+            self.state[b] = self._good[b] = final[i]
+            self.poses[b] = ends[i]
+            # The measured angle before the move (the state vector is time, then qpos), then per step.
+            hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :, s["bend"]][:, 0]])
+            features = integrate(
+                sensors[i, :, s["palm_vel"]],
+                sensors[i, :, s["palm_gyro"]],
+                sensors[i, :, s["finger_vel"]],
+                hinge,
+                self.config.scene.timestep,
+                self.cell,
+                palm_counted=bool(self.contacts[b, 0] or contacts[0]),
+                finger_counted=bool(self.contacts[b, 1] or contacts[1]),
+            )
+            features_of[int(b)] = features
+            obs = self._observe(b, contacts=contacts)
+            self._last[b] = obs
+            self.contacts[b] = contacts
+            self.stats.allowed += 1
+            out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=classify(features, self.config.slip))
+        if self.traced is not None and active[self.traced]:
+            i = int(np.flatnonzero(rows == self.traced)[0])
+            path = states1[i]
+            if i in go:
+                path = np.concatenate([path, states2[int(np.flatnonzero(go == i)[0])]])
+            b, done = self.traced, out[self.traced]
+            self.frames.append(
+                Frame(
+                    action=int(acts[i]),
+                    reason=done.reason,
+                    slip=int(done.slip),
+                    features=features_of.get(b),
+                    states=np.concatenate([path[:: self.frame_every], path[-1:]]),
+                    final=self.state[b].copy(),
+                    duration=len(path) * self.config.scene.timestep,
+                )
+            )
+        return out
+
+    # -- for observers ---------------------------------------------------------------------
+
+    def _scratch_data(self, b: int) -> mujoco.MjData:
+        m = self.models[b]
+        if id(m) not in self._scratch:
+            self._scratch[id(m)] = mujoco.MjData(m)
+        return self._scratch[id(m)]
+
+    @property
+    def pad_half_sizes(self) -> np.ndarray:
+        """``[2, 3]`` half sizes of the palm and finger pads (box geoms)."""
+        m = self.models[0]
+        return np.stack([m.geom_size[self._palm_geom], m.geom_size[self._finger_geom]]).copy()
+
+    def pad_poses(self, b: int, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World positions ``[k, 2, 3]`` and quaternions ``[k, 2, 4]`` (MuJoCo's w, x, y, z) of
+        hand ``b``'s palm and finger pads in each of ``states``."""
+        m, d = self.models[b], self._scratch_data(b)
+        pos = np.zeros((len(states), 2, 3))
+        quat = np.zeros((len(states), 2, 4))
+        for k, st in enumerate(states):
+            mujoco.mj_setState(m, d, st, STATE)
+            mujoco.mj_kinematics(m, d)
+            for j, g in enumerate(self._pads):
+                pos[k, j] = d.geom_xpos[g]
+                mujoco.mju_mat2Quat(quat[k, j], d.geom_xmat[g])
+        return pos, quat
+
+    def pose_data(self, d: mujoco.MjData, state: HandState) -> None:
+        """Set ``d`` (of this batch's models) to the nominal pose of ``state``, kinematics done."""
+        m = self.models[0]
+        pose = self.placement.to_world(nominal_pose(state, self.cell, self.pad_half))
+        mujoco.mj_resetData(m, d)
+        d.qpos[self._root : self._root + 3] = pose.pos
+        d.qpos[self._root + 3 : self._root + 7] = pose.quat()
+        d.qpos[self._bend] = pose.hinge
+        mujoco.mj_kinematics(m, d)
+
+    def nominal_pad_poses(self, b: int, state: HandState) -> tuple[np.ndarray, np.ndarray]:
+        """Pad poses ``[2, 3]``, ``[2, 4]`` of hand ``b`` placed at the nominal pose of ``state``
+        (no physics: where a world without it draws the hand)."""
+        d = self._scratch_data(b)
+        self.pose_data(d, state)
+        quat = np.zeros((2, 4))
+        for j, g in enumerate(self._pads):
+            mujoco.mju_mat2Quat(quat[j], d.geom_xmat[g])
+        return d.geom_xpos[self._pads].copy(), quat
+
+    def contact_forces(self, b: int, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Points ``[c, 3]`` and forces on the hand ``[c, 3]`` (world frame, N) of hand ``b``'s pad
+        contacts with the object in ``state``, the servos holding its current pose."""
+        m, d = self.models[b], self._scratch_data(b)
+        mujoco.mj_setState(m, d, state, STATE)
+        self._hold(d, self.poses[b])
+        mujoco.mj_forward(m, d)
+        con = d.contact
+        g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
+        palm, finger = self._pads
+        pad1, pad2 = (g1 == palm) | (g1 == finger), (g2 == palm) | (g2 == finger)
+        # a pad against the object or a patch, in the solver (sensed-only patch contacts carry no force)
+        rows = np.flatnonzero((pad1 != pad2) & (np.asarray(con.efc_address) >= 0))
+        forces = np.zeros((len(rows), 3))
+        f6 = np.zeros(6)
+        frames = np.asarray(con.frame).reshape(-1, 3, 3)
+        for k, i in enumerate(rows.tolist()):
+            mujoco.mj_contactForce(m, d, i, f6)
+            forces[k] = frames[i].T @ f6[:3]  # on geom2, from geom1
+        forces[pad1[rows]] *= -1.0  # the force on the pad
+        return np.asarray(con.pos)[rows].copy(), forces
+
+    def object_mesh(self, b: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """The object's mesh as MuJoCo collides it: world vertices ``[v, 3]`` and faces ``[f, 3]``
+        (MuJoCo re-centres a mesh's vertices and moves the geom to compensate)."""
+        m, d = self.models[b], self._scratch_data(b)
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_kinematics(m, d)
+        g = self._object_geom
+        mesh = int(m.geom_dataid[g])
+        v0, nv = int(m.mesh_vertadr[mesh]), int(m.mesh_vertnum[mesh])
+        f0, nf = int(m.mesh_faceadr[mesh]), int(m.mesh_facenum[mesh])
+        local = m.mesh_vert[v0 : v0 + nv].astype(np.float64)
+        world = local @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g]
+        return world, m.mesh_face[f0 : f0 + nf].astype(np.int64).copy()
+
+    def _refused(self, b: int, reason: str) -> Outcome:
+        """The hand stays where it was (its state is restored), and so does what it feels."""
+        return dataclasses.replace(self._last[b], allowed=False, reason=reason, slip=NONE)
+
+    # -- sensing -----------------------------------------------------------------------------
+
+    def _square_at(self, point: np.ndarray) -> int | None:
+        """The square whose face holds ``point`` (object frame), or None."""
+        if isinstance(self.obj, Polycube):
+            return self._polycube_square_at(point)
+        size = np.array(self.obj.size, dtype=np.float64) * self.cell
+        best = None
+        for axis in range(3):
+            for plane, sign in ((0.0, -1), (size[axis], 1)):
+                dist = abs(point[axis] - plane)
+                if dist < CONTACT_TOLERANCE and (best is None or dist < best[0]):
+                    best = (dist, axis, sign)
+        if best is None:
+            return None
+        _, axis, sign = best
+        centre = np.floor(point / self.cell).astype(int) * 2 + 1
+        centre = np.clip(centre, 1, np.array(self.obj.doubled) - 1)
+        centre[axis] = self.obj.doubled[axis] if sign > 0 else 0
+        return self.obj.location_at((int(centre[0]), int(centre[1]), int(centre[2])))
+
+    def _polycube_square_at(self, point: np.ndarray) -> int | None:
+        if not hasattr(self, "_square_centres"):
+            self._square_centres = (
+                np.array([loc.centre for loc in self.obj.locations], dtype=np.float64) * self.cell / 2
+            )
+            self._square_normals = np.array([face_normal(loc.face) for loc in self.obj.locations], dtype=np.float64)
+        offset = point - self._square_centres
+        off_plane = np.abs((offset * self._square_normals).sum(axis=1))
+        in_plane = np.abs(offset - (offset * self._square_normals).sum(axis=1)[:, None] * self._square_normals).max(
+            axis=1
+        )
+        ok = (off_plane < CONTACT_TOLERANCE) & (in_plane <= self.cell / 2 + CONTACT_TOLERANCE)
+        if not ok.any():
+            return None
+        return int(np.flatnonzero(ok)[np.argmin(off_plane[ok] + in_plane[ok] * 1e-3)])
+
+    def _observe(self, b: int, contacts: tuple[int, int] | None = None) -> Outcome:
+        """Contacts, landmarks and ground truth of hand ``b`` in its current state."""
+        m = self.models[b]
+        d = self._data[id(m)]
+        mujoco.mj_setState(m, d, self.state[b], STATE)
+        self._hold(d, self.poses[b])
+        s, mc = self._s, self.config.motion
+        if contacts is not None:  # the touch bits came from the motion: poses and contacts suffice
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+        else:
+            mujoco.mj_forward(m, d)
+            contacts = (
+                int(d.sensordata[s["palm_touch"]][0] > mc.touch_threshold),
+                int(d.sensordata[s["finger_touch"]][0] > mc.touch_threshold),
+            )
+        con = d.contact
+        g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
+        pad = np.where(np.isin(g1, self._pads), g1, g2)
+        other = np.where(pad == g1, g2, g1)
+        landmark_ids = self._landmark_geoms[b]
+        on_object = np.isin(pad, self._pads) & (np.isin(other, self._object_geoms) | np.isin(other, landmark_ids))
+        touched = sorted({landmark_ids.index(int(g)) for g in other[on_object] if g in landmark_ids})
+        location = None
+        for geom, touching in ((self._palm_geom, contacts[0]), (self._finger_geom, contacts[1])):
+            mine = on_object & (pad == geom)
+            if touching and mine.any():
+                location = self._square_at(self.placement.to_object(np.asarray(con.pos)[mine].mean(axis=0)))
+                if location is not None:
+                    break
+        palm = d.site_xpos[self._palm_site].copy()
+        measured = measured_state(
+            self.placement.to_object(palm),
+            self.placement.rot.T @ d.site_xmat[self._palm_site].reshape(3, 3),
+            float(d.qpos[self._bend]),
+            self.cell,
+            self.pad_half,
+        )
+        return Outcome(
+            allowed=True,
+            reason="placed",
+            slip=NONE,
+            bent=int(d.qpos[self._bend] > np.pi / 4),
+            contacts=contacts,
+            landmarks=tuple(touched),
+            location=location,
+            measured=measured,
+            palm_position=palm,
+        )

@@ -1,0 +1,197 @@
+"""The hand's motions: each action as a short servo trajectory, in the frame the hand starts in.
+
+The palm servo's reference (the ``anchor`` mocap body) is put at the hand's *commanded* pose
+before each action; an action is then the same open-loop trajectory of targets every time:
+a minimum-jerk slide, turn, bend or pivot, followed by a hold. The commanded pose is kept
+unpressed (the palm's contact plane exactly on its face); the servo target is pressed a
+fraction of a millimetre into the surface, which is what keeps the hand on the object on
+every face without gravity.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from haptics.objects.box import Vec
+from haptics.rules import actions as act
+from haptics.rules.hands import HandState
+
+HALF_PI = np.pi / 2
+
+
+@dataclasses.dataclass(frozen=True)
+class MotionConfig:
+    """Timing, press and tolerances of the controller (units in each docstring)."""
+
+    move_time: float = 0.15
+    """Duration of the minimum-jerk move, in seconds (0.08 s saturated the servos)."""
+    hold_time: float = 0.05
+    """Hold at the target after the move, in seconds, before contacts are read."""
+    press: float = 1e-4
+    """Depth of the palm target below the surface, in metres (about 0.5 N of press)."""
+    finger_bias: float = 0.005
+    """Hinge target offset towards the object, in radians (rests the finger on its face)."""
+    blocked_position: float = 0.15
+    """Palm tracking error, in cells, above which a move counts as blocked."""
+    blocked_rotation: float = 0.25
+    """Palm orientation tracking error, in radians, above which a move counts as blocked."""
+    blocked_hinge: float = 0.35
+    """Hinge tracking error, in radians, above which a move counts as blocked."""
+    touch_threshold: float = 0.02
+    """Touch reading, in newtons, above which a pad counts as touching."""
+    settle_time: float = 0.05
+    """Time a freshly placed hand is held before its first action, in seconds."""
+    read_time: float = 0.02
+    """The final stretch of the hold over which touch readings are averaged, in seconds."""
+    jitter_position: float = 0.001
+    """Largest in-plane offset of a perturbed start, in metres (a physics-checked table)."""
+    jitter_rotation: float = 0.02
+    """Largest palm turn and hinge offset of a perturbed start, in radians."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Pose:
+    """A commanded palm pose: position (m) and an axis-aligned rotation; plus the hinge target."""
+
+    pos: np.ndarray
+    """Palm site position in the object frame, unpressed (contact plane on the face)."""
+    rot: np.ndarray
+    """3x3 rotation, columns = heading, left, normal (integer-valued: quarter turns only)."""
+    hinge: float
+    """Commanded hinge angle: 0 (straight) or pi/2 (bent)."""
+
+    def quat(self) -> np.ndarray:
+        q = np.zeros(4)
+        mujoco.mju_mat2Quat(q, np.ascontiguousarray(self.rot, dtype=np.float64).ravel())
+        return q
+
+
+def _vec(v: Vec) -> np.ndarray:
+    return np.array(v, dtype=np.float64)
+
+
+def nominal_pose(state: HandState, cell: float, pad_half: float) -> Pose:
+    """The commanded pose of a discrete state (for placing the hand; the rules are not consulted)."""
+    n, h = _vec(state.normal), _vec(state.heading)
+    rot = np.column_stack([h, np.cross(n, h), n])
+    pos = _vec(state.palm) * cell / 2 + n * pad_half
+    return Pose(pos=pos, rot=rot, hinge=HALF_PI if state.bent else 0.0)
+
+
+def measured_state(pos: np.ndarray, rot: np.ndarray, hinge: float, cell: float, pad_half: float) -> HandState:
+    """The discrete state nearest a measured palm pose (for checking physics against the rules)."""
+    n = np.rint(rot[:, 2]).astype(int)
+    h = np.rint(rot[:, 0]).astype(int)
+    centre = np.rint((pos - n * pad_half) * 2 / cell).astype(int)
+    return HandState(
+        normal=(int(n[0]), int(n[1]), int(n[2])),
+        palm=(int(centre[0]), int(centre[1]), int(centre[2])),
+        heading=(int(h[0]), int(h[1]), int(h[2])),
+        bent=bool(hinge > np.pi / 4),
+    )
+
+
+def _rot_y(theta: np.ndarray) -> np.ndarray:
+    c, s = np.cos(theta), np.sin(theta)
+    out = np.zeros((*np.shape(theta), 3, 3))
+    out[..., 0, 0] = c
+    out[..., 0, 2] = s
+    out[..., 1, 1] = 1.0
+    out[..., 2, 0] = -s
+    out[..., 2, 2] = c
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class Trajectory:
+    """One action's targets, per physics step, in the anchor frame."""
+
+    pos: np.ndarray
+    """``[n, 3]`` palm position targets, pressed."""
+    vel: np.ndarray
+    """``[n, 3]`` their velocities."""
+    rotvec: np.ndarray
+    """``[n, 3]`` palm orientation targets as rotation vectors."""
+    angvel: np.ndarray
+    """``[n, 3]`` their angular velocities."""
+    hinge: np.ndarray
+    """``[n]`` change of the hinge target from its commanded value."""
+    hinge_vel: np.ndarray
+    """``[n]`` its velocity."""
+    end_pos: np.ndarray
+    """Unpressed palm position at the end, in the anchor frame."""
+    end_rot: np.ndarray
+    """Palm rotation at the end, in the anchor frame (quarter turns)."""
+    end_hinge: float
+    """Change of the commanded hinge angle."""
+
+
+def trajectories(config: MotionConfig, timestep: float, cell: float, hinge_point: np.ndarray) -> list[Trajectory]:
+    """Each action's trajectory; ``hinge_point`` is the hinge's position in the palm frame."""
+    n_move = round(config.move_time / timestep)
+    n_hold = round(config.hold_time / timestep)
+    tau = np.minimum(np.arange(1, n_move + n_hold + 1) / n_move, 1.0)
+    s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5  # minimum jerk, 0 -> 1
+    ds = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / config.move_time
+    ds[tau >= 1.0] = 0.0
+    zeros3 = np.zeros((len(s), 3))
+    up = np.array([0.0, 0.0, 1.0])
+    out = []
+    for a in range(len(act.ARTICULATED)):
+        pos, vel, rotvec, angvel = zeros3.copy(), zeros3.copy(), zeros3.copy(), zeros3.copy()
+        hinge, hinge_vel = np.zeros(len(s)), np.zeros(len(s))
+        normal = np.tile(up, (len(s), 1))
+        end_pos, end_rot, end_hinge = np.zeros(3), np.eye(3), 0.0
+        if a in (act.FORWARD, act.BACK, act.LEFT, act.RIGHT):
+            d = {act.FORWARD: (1, 0, 0), act.BACK: (-1, 0, 0), act.LEFT: (0, 1, 0), act.RIGHT: (0, -1, 0)}[a]
+            d = np.array(d, dtype=np.float64) * cell
+            pos, vel, end_pos = s[:, None] * d, ds[:, None] * d, d
+        elif a in (act.ROTATE_CW, act.ROTATE_CCW):
+            sign = -1.0 if a == act.ROTATE_CW else 1.0  # clockwise seen from outside: about -normal
+            rotvec[:, 2], angvel[:, 2] = sign * HALF_PI * s, sign * HALF_PI * ds
+            c, si = 0.0, sign
+            end_rot = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
+        elif a in (act.BEND_FINGER, act.UNBEND_FINGER):
+            sign = 1.0 if a == act.BEND_FINGER else -1.0
+            hinge, hinge_vel, end_hinge = sign * HALF_PI * s, sign * HALF_PI * ds, sign * HALF_PI
+        else:  # pivot the palm about the hinge line; the finger stays where it lies
+            sign = 1.0 if a == act.UNBEND_PALM else -1.0
+            theta, omega = sign * HALF_PI * s, sign * HALF_PI * ds
+            r = _rot_y(theta)
+            pos = hinge_point - r @ hinge_point
+            dr = np.zeros_like(r)  # d R_y / d theta
+            dr[:, 0, 0], dr[:, 0, 2], dr[:, 2, 0], dr[:, 2, 2] = (
+                -np.sin(theta),
+                np.cos(theta),
+                -np.cos(theta),
+                -np.sin(theta),
+            )
+            vel = -(dr @ hinge_point) * omega[:, None]
+            rotvec[:, 1], angvel[:, 1] = theta, omega
+            normal = r @ up
+            hinge, hinge_vel, end_hinge = -theta, -omega, -sign * HALF_PI
+            end_rot = np.rint(_rot_y(np.array(sign * HALF_PI)))
+            end_pos = hinge_point - end_rot @ hinge_point
+        out.append(
+            Trajectory(
+                pos=pos - config.press * normal,
+                vel=vel,
+                rotvec=rotvec,
+                angvel=angvel,
+                hinge=hinge,
+                hinge_vel=hinge_vel,
+                end_pos=end_pos,
+                end_rot=end_rot,
+                end_hinge=end_hinge,
+            )
+        )
+    return out
+
+
+def compose(pose: Pose, traj: Trajectory) -> Pose:
+    """The commanded pose after ``traj`` completes from ``pose``."""
+    rot = np.rint(pose.rot @ traj.end_rot)  # quarter turns stay exact
+    return Pose(pos=pose.pos + pose.rot @ traj.end_pos, rot=rot, hinge=pose.hinge + traj.end_hinge)

@@ -1,0 +1,200 @@
+"""The MuJoCo scene: the hand of ``assets/mjcf/hand.xml`` attached beside an object mesh.
+
+Built with ``mujoco.MjSpec``: the object is a mesh geom made by trimesh, each tactile landmark
+a thin patch geom of its own, flush with its square. The object's frame is the world frame.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import trimesh
+
+from haptics.objects.box import Box, face_normal
+from haptics.objects.patches import PatchedMesh
+from haptics.objects.polycube import Polycube
+
+ASSETS = Path(__file__).resolve().parents[2] / "assets" / "mjcf"
+HAND_XML = ASSETS / "hand.xml"
+"""The hand model (palm, finger, hinge, touch sites, servos, sensors)."""
+
+HAND_PREFIX = "hand/"
+"""Prefix of every name the hand brings into a scene."""
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneConfig:
+    """Simulation settings and the object's size; see assets/mjcf/README.md for each number."""
+
+    cell: float = 0.05
+    """Edge of one unit cell, in metres (the hand's pads are 4.5 cm, one cell 5 cm)."""
+    timestep: float = 0.002
+    """Physics step, in seconds (0.004 and larger broke agreement in the feasibility study)."""
+    iterations: int = 30
+    """Newton solver iterations per step."""
+    landmark_size: float = 0.047
+    """Edge of a landmark patch, in metres (a square is one cell; a small rim stays bare)."""
+    landmark_thickness: float = 0.001
+    """Thickness of a landmark patch, in metres."""
+    landmark_recess: float = 0.0002
+    """Depth of a patch's top face below the surface, in metres: the patch carries no load."""
+    landmark_gap: float = 0.0006
+    """Distance, in metres, within which a pad's contact with a patch is reported. The patch's
+    ``margin`` is 0 and this is its ``gap``: contacts in [margin, margin + gap) are detected but
+    excluded from the solver, so a patch is sensed and never pushes."""
+
+
+class BadScene(ValueError):
+    """A scene that cannot be built (bad landmark ids, a degenerate mesh...)."""
+
+
+def box_mesh(obj: Box, cell: float) -> trimesh.Trimesh:
+    """A watertight mesh of the object's surface: a box spanning ``[0, X] x [0, Y] x [0, Z]``
+    cells, or a polycube's exposed cell faces (two triangles each, vertices merged)."""
+    if isinstance(obj, Polycube):
+        return polycube_mesh(obj, cell)
+    extents = np.array(obj.size, dtype=np.float64) * cell
+    mesh = trimesh.creation.box(extents=extents)
+    mesh.apply_translation(extents / 2)
+    return mesh
+
+
+def polycube_mesh(cube: Polycube, cell: float) -> trimesh.Trimesh:
+    vertices, faces = [], []
+    for loc in cube.locations:
+        n = np.array(face_normal(loc.face), dtype=np.float64)
+        axis = int(np.flatnonzero(n)[0])
+        t1, t2 = (np.eye(3)[i] for i in range(3) if i != axis)
+        if np.dot(np.cross(t1, t2), n) < 0:
+            t1, t2 = t2, t1  # counter-clockwise seen from outside
+        c = np.array(loc.centre, dtype=np.float64) / 2
+        k = len(vertices)
+        vertices += [c - (t1 + t2) / 2, c + (t1 - t2) / 2, c + (t1 + t2) / 2, c + (t2 - t1) / 2]
+        faces += [[k, k + 1, k + 2], [k, k + 2, k + 3]]
+    mesh = trimesh.Trimesh(np.array(vertices) * cell, np.array(faces), process=True)
+    mesh.merge_vertices()
+    return mesh
+
+
+def build_spec(obj: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoco.MjSpec:
+    """The scene as an ``MjSpec``: hand, object mesh, landmark patches."""
+    landmarks = [int(x) for x in landmarks]
+    if len(set(landmarks)) != len(landmarks) or any(not 0 <= x < obj.n_locations for x in landmarks):
+        raise BadScene(f"landmarks must be distinct location ids in 0..{obj.n_locations - 1}, got {landmarks}")
+    spec = mujoco.MjSpec()
+    spec.modelname = f"hand_on_{obj.name}"
+    spec.option.timestep = config.timestep
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    spec.option.iterations = config.iterations
+    spec.option.gravity = [0.0, 0.0, 0.0]  # the object is held; the hand presses itself onto it
+    spec.attach(mujoco.MjSpec.from_file(str(HAND_XML)), prefix=HAND_PREFIX, frame=spec.worldbody.add_frame())
+    if isinstance(obj, PatchedMesh):
+        _curved_object(spec, obj, landmarks, config)
+        return spec
+
+    mesh = box_mesh(obj, config.cell)
+    spec.add_mesh(name="object", uservert=mesh.vertices.ravel().tolist(), userface=mesh.faces.ravel().tolist())
+    concave = isinstance(obj, Polycube)
+    # MuJoCo collides a mesh as its convex hull: a polycube collides as its cells instead
+    body = _object_body(spec, collides=not concave)
+    if concave:
+        half = config.cell / 2
+        for i, c in enumerate(sorted(obj.cells)):
+            body.add_geom(
+                name=f"object_cell{i}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                pos=((np.array(c, dtype=np.float64) + 0.5) * config.cell).tolist(),
+                size=[half, half, half],
+                rgba=[0.55, 0.6, 0.7, 0.0],
+                friction=[0.5, 0.005, 0.0001],
+                group=3,
+            )
+    half = config.landmark_size / 2
+    for j, loc_id in enumerate(landmarks):
+        loc = obj.locations[loc_id]
+        n = np.array(face_normal(loc.face), dtype=np.float64)
+        depth = config.landmark_recess + config.landmark_thickness / 2
+        centre = np.array(loc.centre, dtype=np.float64) * config.cell / 2 - n * depth
+        size = np.where(n != 0, config.landmark_thickness / 2, half)
+        body.add_geom(
+            name=f"landmark{j}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=centre.tolist(),
+            size=size.tolist(),
+            rgba=[0.9, 0.3, 0.2, 1.0],
+            margin=0.0,
+            gap=config.landmark_gap,
+            group=0,
+        )
+    return spec
+
+
+def _object_body(spec: mujoco.MjSpec, collides: bool) -> mujoco.MjsBody:
+    """The object's body and its drawn mesh geom ``object`` (colliding, or drawn only)."""
+    body = spec.worldbody.add_body(name="object")
+    body.add_geom(
+        name="object",
+        type=mujoco.mjtGeom.mjGEOM_MESH,
+        meshname="object",
+        rgba=[0.55, 0.6, 0.7, 1.0],
+        friction=[0.5, 0.005, 0.0001],
+        group=0,
+        contype=int(collides),
+        conaffinity=int(collides),
+    )
+    return body
+
+
+def _curved_object(spec: mujoco.MjSpec, obj: PatchedMesh, landmarks: Sequence[int], config: SceneConfig) -> None:
+    """A curved object: drawn as its mesh, collided as its convex parts, landmarks as patch hulls."""
+    cell = config.cell
+    parts = obj.collision_parts()
+    spec.add_mesh(
+        name="object", uservert=(obj.raw.vertices * cell).ravel().tolist(), userface=obj.raw.faces.ravel().tolist()
+    )
+    body = _object_body(spec, collides=parts.convex)
+    if not parts.convex:
+        for i, (v, f) in enumerate(parts.parts):
+            spec.add_mesh(name=f"object_part{i}", uservert=(v * cell).ravel().tolist(), userface=f.ravel().tolist())
+            body.add_geom(
+                name=f"object_part{i}",
+                type=mujoco.mjtGeom.mjGEOM_MESH,
+                meshname=f"object_part{i}",
+                rgba=[0.55, 0.6, 0.7, 0.0],
+                friction=[0.5, 0.005, 0.0001],
+                group=3,
+            )
+    fine = obj.mesh
+    for j, patch in enumerate(landmarks):
+        faces = fine.faces[obj.face_patch == patch]
+        top = fine.vertices[np.unique(faces)] * cell
+        n = obj.normals[patch]
+        # The hull of a patch bridges a dish: sink it by the dish's depth and sense that much further.
+        centre = obj.centres[patch] * cell
+        sink = max(0.0, float(((top - centre) @ n).max()))
+        depth = config.landmark_recess + sink
+        hull = np.concatenate([top - n * depth, top - n * (depth + config.landmark_thickness)])
+        spec.add_mesh(name=f"landmark{j}", uservert=hull.ravel().tolist())
+        body.add_geom(
+            name=f"landmark{j}",
+            type=mujoco.mjtGeom.mjGEOM_MESH,
+            meshname=f"landmark{j}",
+            rgba=[0.9, 0.3, 0.2, 1.0],
+            margin=0.0,
+            gap=config.landmark_gap + sink,
+            group=0,
+        )
+
+
+def build_model(obj: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoco.MjModel:
+    try:
+        return build_spec(obj, landmarks, config).compile()
+    except ValueError as e:
+        if isinstance(e, BadScene):
+            raise
+        raise BadScene(f"MuJoCo could not compile the scene for the {obj.name} box: {e}") from e

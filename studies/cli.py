@@ -1,0 +1,637 @@
+"""The ``haptics`` command: the one place where command lines become run specifications.
+
+Each command is parse -> spec -> run -> print: the specification is built once here, the run is
+the pipeline's (``studies.pipeline``) or the world's, and the output is printed or written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import signal
+import sys
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from haptics.files import BadOutputPath, atomic_write, check_directory, check_writable
+from haptics.objects import BadObject, parse_object
+from haptics.physics import BadScene, BadTable, HandTooLarge
+from haptics.rules import HANDS, rules_for
+from haptics.rules.table import compile_rules
+from haptics.worlds import WORLDS, BadWorld, WorldFactory, WorldSpec, needs_physical_hand, needs_rules
+from learning.checkpoint import BadCheckpoint
+from learning.explore import BadConfig, ExploreConfig
+from learning.learners import LEARNERS, learner_config
+from learning.reach import MODES, BadReachConfig, ReachConfig, reach_learner
+from studies.checkpoints import Checkpoint
+from studies.pipeline import CHECKPOINT_EVERY, interruptible, run_explore, run_reach
+from studies.progress import note, progress_bar
+from studies.specs import (
+    BadSpec,
+    ExploreSpec,
+    ReachSpec,
+    explore_context,
+    explore_from_dict,
+    reach_context,
+    reach_from_dict,
+    read_pose,
+    seed_range,
+)
+from studies.summaries import explore_table, reach_table
+from studies.sweep import BadSweep
+
+if TYPE_CHECKING:
+    from haptics.recording import Recorder
+
+EXIT_USAGE = 2
+"""Exit code for bad input (as argparse uses)."""
+EXIT_INTERRUPTED = 130
+"""Exit code of a run stopped by SIGINT or SIGTERM (as a shell reports Ctrl-C)."""
+USER_ERRORS = (
+    BadObject,
+    BadWorld,
+    BadSpec,
+    BadOutputPath,
+    BadTable,
+    BadScene,
+    HandTooLarge,
+    BadCheckpoint,
+    BadConfig,
+    BadReachConfig,
+    BadSweep,
+)
+"""What a user's input can cause: reported in one line, exit code 2, never a traceback."""
+THREADS_ENV = "HAPTICS_THREADS"
+"""Environment variable for torch's intra-op threads; default 1: the batched ops are tiny and
+threads cost more than they give (measured: 2000 steps x 3 seeds, 4.2 s on 1 thread, 5.6 s on 2)."""
+LARGE_GRAPH = 1_000
+"""Locations from which ``haptics graph`` shows its progress (the search then takes seconds to minutes)."""
+EXPLORE_CHECKPOINTS = Path("runs") / "explore"
+"""Where a long exploration on the MuJoCo world checkpoints when no ``--checkpoint`` is given."""
+LONG_EXPLORE = 20_000
+"""Seed-steps (seeds x steps, held-out ones included) from which an exploration on the MuJoCo
+world checkpoints by default: at about 300 steps a second per core, a run of more than a minute."""
+
+
+class UsageError(Exception):
+    """Bad command-line input, reported in one line with exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, no usage dump
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def _whole(text: str, minimum: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < minimum:
+        raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+    return value
+
+
+def _positive(text: str) -> int:
+    return _whole(text, 1)
+
+
+def _non_negative(text: str) -> int:
+    return _whole(text, 0)
+
+
+def _landmark_count(text: str) -> int | str:
+    return "all" if text.strip().lower() == "all" else _non_negative(text)
+
+
+@contextlib.contextmanager
+def _recording(recorder: Recorder | None) -> Iterator[None]:
+    """Close the recording whole however the run ends (Ctrl-C and SIGTERM included)."""
+    try:
+        yield
+    finally:
+        if recorder is not None:
+            recorder.close()
+
+
+def _recorder(args: argparse.Namespace, command: str, properties: dict) -> Recorder | None:
+    """The run's ``Recorder`` when ``--record`` is given (its path checked now, before the run)."""
+    if getattr(args, "record", None) is None:
+        return None
+    from haptics.recording import Recorder  # rerun: loaded only for a recorded run
+
+    return Recorder(args.record, command, properties)
+
+
+def _write_json(path: Path, data: dict) -> None:
+    atomic_write(path, json.dumps(data, indent=2) + "\n")
+
+
+def _world(args: argparse.Namespace, hand: str | None = None, placement=None, frame: str = "object") -> WorldSpec:
+    return WorldSpec(
+        object=args.object,
+        hand=hand or args.hand,
+        world=args.world,
+        landmarks=args.landmarks,
+        scale=args.scale,
+        units=args.units,
+        placement=placement,
+        frame=frame,
+    )
+
+
+# -- explore --------------------------------------------------------------------------------------
+
+
+def explore_spec(args: argparse.Namespace) -> ExploreSpec:
+    """The exploration ``haptics explore`` asks for."""
+    placement = read_pose(args.object_pose, args.seed, 1)
+    heldout = read_pose(args.heldout_pose, args.seed, 2)
+    overrides = {"nu": args.nu} if args.learner == "msom" else {}
+    config = ExploreConfig(
+        steps=args.steps,
+        window=args.window,
+        heldout_steps=args.heldout_steps,
+        learner=learner_config(args.learner, args.map_side, **overrides),
+    )
+    world = _world(args, placement=placement, frame=args.frame)
+    return ExploreSpec(world, seed_range(args.seed, args.seeds), config, heldout_placement=heldout)
+
+
+def _explore_checkpoint(args: argparse.Namespace, spec: ExploreSpec, factory: WorldFactory) -> Checkpoint | None:
+    """Where the run checkpoints: ``--checkpoint DIR`` (``none``: nowhere); by default, for a long
+    run on the MuJoCo world (``LONG_EXPLORE``), a folder of ``EXPLORE_CHECKPOINTS``."""
+    long = spec.world.world == "mujoco" and len(spec.seeds) * spec.config.total_steps >= LONG_EXPLORE
+    if args.checkpoint == "none" or (args.checkpoint is None and not long):
+        return None
+    if args.checkpoint is not None:
+        folder = Path(args.checkpoint)
+    else:
+        c, n = spec.config, len(spec.seeds)
+        name = f"{factory.obj.name}-{spec.world.world}-{c.learner.name}-k{factory.landmarks}"
+        folder = EXPLORE_CHECKPOINTS / f"{name}-s{spec.seeds[0]}x{n}-n{c.steps}"
+    return Checkpoint(check_directory(folder, "checkpoint folder"))
+
+
+def cmd_explore(args: argparse.Namespace) -> int:
+    out = args.out
+    if args.resume is not None:
+        checkpoint = Checkpoint(args.resume)
+        facts = checkpoint.facts()
+        spec = explore_from_dict(facts.get("spec", {}))
+        saved = facts.get("outputs", {}).get("out")
+        out = out or (Path(saved) if saved else None)
+    else:
+        spec = explore_spec(args)
+    factory = WorldFactory(spec.world)
+    if out is not None:
+        check_writable(out, "result (--out)")
+    if args.resume is None:
+        checkpoint = _explore_checkpoint(args, spec, factory)
+        if checkpoint is not None and checkpoint.exists():
+            note(
+                f"haptics explore: {checkpoint.directory} holds an interrupted run, whose checkpoint this run "
+                f"replaces; to go on with that one instead, stop now and run: haptics explore --resume "
+                f"{checkpoint.directory}"
+            )
+    context = explore_context(spec, factory)
+    config = spec.config.as_dict()
+    recorder = _recorder(args, "explore", {**context, "seeds": list(spec.seeds), "config": config})
+    desc = f"explore {factory.obj.name} x{len(spec.seeds)} seeds"
+    with (
+        _recording(recorder),
+        progress_bar(spec.config.total_steps, desc, not args.quiet) as tick,
+        interruptible() as stop,
+    ):
+        outcome = run_explore(
+            spec,
+            factory=factory,
+            recorder=recorder,
+            progress=tick,
+            checkpoint=checkpoint,
+            resume=args.resume is not None,
+            stop=stop,
+            checkpoint_every=args.checkpoint_every,
+            outputs={"out": None if out is None else str(out)},
+        )
+    if outcome.interrupted:
+        if outcome.checkpoint is None:
+            print("haptics explore: interrupted (nothing saved: give --checkpoint DIR to resume runs)", file=sys.stderr)
+        else:
+            print(f"haptics explore: interrupted; resume with: haptics explore --resume {outcome.checkpoint.directory}",
+                  file=sys.stderr)  # fmt: skip
+        return EXIT_INTERRUPTED
+    summary = outcome.summary
+    if out is not None:
+        _write_json(out, summary)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(explore_table(summary))
+        print(f"wall time {summary['wall_s']:.1f} s" + (f"; result written to {out}" if out else ""))
+        if recorder is not None:
+            print(f"recording written to {recorder.path} (open it with: rerun {recorder.path})")
+    return 0
+
+
+# -- graph ----------------------------------------------------------------------------------------
+
+
+def cmd_graph(args: argparse.Namespace) -> int:
+    from studies.describe import graph_summary
+
+    obj = needs_rules(parse_object(args.object, args.scale, args.units), "`haptics graph`")
+    large = obj.n_locations >= LARGE_GRAPH
+    with progress_bar(None, f"graph of {obj.name}", large and not args.quiet, unit="state") as tick:
+        graph = graph_summary(obj, args.hand, progress=tick)
+    if args.json:
+        print(json.dumps(graph))
+        return 0
+    kinds: dict[str, int] = {}
+    for s in graph["states"]:
+        kinds[s["kind"]] = kinds.get(s["kind"], 0) + 1
+    n_pairs = len(graph["states"]) * len(graph["actions"])
+    print(f"{obj.name} box, {args.hand} hand: {obj.n_locations} locations, {len(graph['states'])} reachable states")
+    print("  states by kind: " + ", ".join(f"{k} {n}" for k, n in kinds.items()))
+    print(f"  allowed state-action pairs: {len(graph['transitions'])} of {n_pairs}")
+    goal = obj.locations[graph["goal"]]
+    print(f"  RL start: state {graph['start']} ({obj.locations[graph['states'][graph['start']]['location']].name})")
+    print(f"  RL goal: location {goal.id} {goal.name}")
+    print(f"  shortest legal sequence ({len(graph['shortest'])} actions): {' '.join(graph['shortest'])}")
+    return 0
+
+
+# -- reach ----------------------------------------------------------------------------------------
+
+
+def reach_spec(args: argparse.Namespace) -> ReachSpec:
+    """The goal-oriented run ``haptics reach`` asks for (the palm/finger hand)."""
+    config = ReachConfig(
+        epochs=args.epochs,
+        representation_epochs=args.representation_epochs,
+        mode=args.mode,
+        learner=reach_learner(args.learner, args.map_side),
+    )
+    return ReachSpec(_world(args, hand="articulated"), seed_range(args.seed, args.seeds), config)
+
+
+def _resumed_reach(directory: Path) -> ReachSpec:
+    """The run a reach checkpoint holds (also one written before run specifications were kept)."""
+    facts = Checkpoint(directory).facts()
+    context = facts.get("context", {})
+    if context.get("complete"):
+        raise UsageError(f"{directory}: that run has finished; its results are in {directory / 'summary.json'}")
+    if "spec" in facts:
+        return reach_from_dict(facts["spec"])
+    from learning.checkpoint import reach_config
+
+    world = WorldSpec(
+        object=context["object_spec"],
+        world=context["world"],
+        landmarks=context["landmarks"],
+        scale=context.get("object_scale"),
+        units=context.get("object_units"),
+    )
+    return ReachSpec(world, tuple(facts["seeds"]), reach_config(facts))
+
+
+def cmd_reach(args: argparse.Namespace) -> int:
+    if args.resume is not None:
+        spec, out = _resumed_reach(args.resume), args.resume
+        factory = WorldFactory(spec.world)
+    else:
+        spec = reach_spec(args)
+        factory = WorldFactory(spec.world)
+        needs_rules(factory.obj, "`haptics reach`")
+        c = spec.config
+        name = (
+            f"{factory.obj.name}-{spec.world.world}-{c.mode}-k{factory.landmarks}-s{args.seed}x{args.seeds}-e{c.epochs}"
+        )
+        out = args.out or Path("runs") / "reach" / name
+        if Checkpoint(out).exists():
+            raise UsageError(f"{out} already holds a run; resume it with --resume {out} or choose another --out")
+    check_directory(out, "output folder")
+    context = reach_context(spec, factory)
+    recorder = _recorder(args, "reach", {**context, "config": spec.config.as_dict()})
+    total = len(spec.seeds) * spec.config.epochs
+    with (
+        _recording(recorder),
+        progress_bar(total, f"reach {factory.obj.name} x{len(spec.seeds)} seeds", not args.quiet) as tick,
+        interruptible() as stop,
+    ):
+        outcome = run_reach(
+            spec,
+            out,
+            factory=factory,
+            recorder=recorder,
+            progress=tick,
+            resume=args.resume is not None,
+            stop=stop,
+            checkpoint_every=args.checkpoint_every,
+        )
+    if outcome.interrupted:
+        if not outcome.saved:
+            print(f"haptics reach: interrupted; the {spec.world.world} world cannot be checkpointed", file=sys.stderr)
+        else:
+            print(f"haptics reach: interrupted; resume with: haptics reach --resume {out}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    summary = outcome.summary
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(reach_table(summary))
+        print(f"outputs in {out}: summary.json, epochs.csv.gz, reach.png")
+        if recorder is not None:
+            print(f"recording written to {recorder.path} (open it with: rerun {recorder.path})")
+    return 0
+
+
+# -- the physics ----------------------------------------------------------------------------------
+
+
+def _physical_object(args: argparse.Namespace):
+    """The object of a command that runs the physical hand against the rules."""
+    needs_physical_hand(args.hand, f"`haptics {args.command}`")
+    return needs_rules(parse_object(args.object, args.scale, args.units), f"`haptics {args.command}`")
+
+
+def _pairs(obj) -> int:
+    return compile_rules(rules_for("articulated", obj)).n_states * 10
+
+
+def cmd_check_physics(args: argparse.Namespace) -> int:
+    from haptics.physics import check_physics
+
+    obj = _physical_object(args)
+    recorder = _recorder(args, "check-physics", {"object": obj.name, "walk": args.walk, "seed": args.seed})
+    total = _pairs(obj) + args.walk
+    with _recording(recorder), progress_bar(total, f"check-physics {obj.name}", not args.quiet) as tick:
+        report = check_physics(obj, args.walk, args.seed, progress=tick, recorder=recorder)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    for name in ("pairs", "walk"):
+        part = report[name]
+        if not part["n"]:
+            continue
+        print(
+            f"{name}: agreement {part['agreement']:.4f} over {part['n']} actions"
+            f", {len(part['disagreements'])} disagreements"
+        )
+        for d in part["disagreements"][:20]:
+            print(f"  state {d['state']} {d['action']}: expected {d['expected']}, got {d['got']}")
+    print(f"wall time {report['wall_s']:.1f} s")
+    return 0
+
+
+def cmd_compile(args: argparse.Namespace) -> int:
+    from haptics.physics import PhysicsConfig
+    from haptics.physics.compile import cache_path, compile_physics, provenance, save_table
+
+    obj = _physical_object(args)
+    config = PhysicsConfig()
+    out = check_writable(args.out or cache_path(provenance(obj, config, args.runs, args.seed)), "table (--out)")
+    with progress_bar(_pairs(obj) * args.runs, f"compile {obj.name}", not args.quiet) as tick:
+        table, report = compile_physics(obj, args.runs, args.seed, config, progress=tick)
+    save_table(table, report, out)
+    report["path"] = str(out)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    print(
+        f"{obj.name}: {report['pairs']} state-action pairs x {args.runs} runs,"
+        f" {report['flagged']} flagged, {report['wall_s']:.1f} s"
+    )
+    for f in report["flags"][:20]:
+        print(f"  state {f['state']} {f['action']}: {', '.join(f['why'])}")
+    print(f"table written to {out}")
+    return 0
+
+
+# -- the rest -------------------------------------------------------------------------------------
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from haptics.recording import plot_recording
+
+    out = check_writable(args.out or args.recording.with_suffix(".png"), "figure (--out)")
+    written = plot_recording(args.recording, out)
+    print(f"summary of {args.recording} written to {written}")
+    return 0
+
+
+OBJECT_HELP = "cube, cuboid, XxYxZ (unit cells) or a mesh file (STL, OBJ, PLY, GLB); default cube"
+
+
+def cmd_mesh_info(args: argparse.Namespace) -> int:
+    from studies.describe import mesh_info
+
+    report = mesh_info(args.mesh, args.scale, args.units)
+    if args.json:
+        print(json.dumps(report.as_dict()))
+        return 0
+    size = " x ".join(f"{s:g}" for s in report.size_cells)
+    print(f"{report.path}: {report.vertices} vertices, {report.faces} faces, watertight: {report.watertight}")
+    print(f"  scale: {report.cells_per_unit:g} cells per file unit; size {size} cells")
+    shape = "convex" if report.convex else "concave"
+    if report.kind == "curved":
+        print(f"  object: curved (not made of unit cells), {shape}")
+        print(f"  collision: {report.collision}")
+        print(f"  locations: {report.locations} surface patches of about one cell")
+        print(f"  the palm rests on {report.reachable_locations} of them (placed there in MuJoCo)")
+        note_ = f"; {report.symmetry_note}" if report.symmetry_note else ""
+        print(f"  symmetries (axis-aligned proper rotations): {report.symmetries}{note_}")
+        return 0
+    print(f"  object: {report.kind} of {report.cells} cells, {shape}")
+    print(f"  collision: {report.collision}")
+    print(f"  locations: {report.locations} unit squares, {report.reachable_locations} reachable by the hand")
+    print(f"  hand states from the RL start: {report.states}; symmetries (proper rotations): {report.symmetries}")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from haptics.physics import physics_table
+    from studies.reproduce import FULL, QUICK, plan, reproduce, total_cost
+
+    scale = QUICK if args.quick else FULL
+    out = check_directory(args.out or Path("runs") / ("reproduce-quick" if args.quick else "reproduce"))
+    backend = "local" if args.ray is None else ("ray-local" if args.ray == "local" else f"ray:{args.ray}")
+    runs = plan(scale, args.learner)
+    for name in sorted({r.params["object"] for r in runs if r.params["world"] == "table"}):
+        physics_table(parse_object(name), log=lambda msg: print(f"haptics: {msg}", file=sys.stderr))
+    log = note if not args.quiet else (lambda msg: print(msg, file=sys.stderr))
+    with progress_bar(round(total_cost(runs)), f"reproduce ({len(runs)} runs)", not args.quiet) as tick:
+        path, sweep = reproduce(
+            out, scale, backend, args.workers, progress=lambda c: tick(round(c)), log=log, runs=runs
+        )
+    print(path.read_text().split("## Figures")[0].rstrip())
+    print(f"\nwritten to {out}: REPORT.md, results.csv, claims.json, figures, runs/")
+    return 1 if sweep.failed else 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="haptics", description="Haptic exploration of objects by a palm/finger hand.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def mesh_scale(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--scale", type=float, help="mesh objects: cells per file unit (default: the mesh's own grid)")
+        p.add_argument("--units", choices=("m", "cm", "mm"), help="mesh objects: the file's units (a cell is 5 cm)")
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--object", default="cube", help=OBJECT_HELP)
+        p.add_argument("--hand", default="articulated", choices=sorted(HANDS), help="default articulated")
+        mesh_scale(p)
+
+    def learner(p: argparse.ArgumentParser, side: bool = True) -> None:
+        p.add_argument("--learner", default="msom", choices=LEARNERS, help="sequence learner (default msom)")
+        if side:
+            p.add_argument(
+                "--map-side",
+                type=_positive,
+                default=None,
+                help="N: N x N MSOM units, or N^2 Hopfield units or clones (default 10; 20 for the clone HMM)",
+            )
+
+    def record(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--record", type=Path, metavar="PATH.rrd", help="write a rerun recording of the run")
+
+    def outputs(p: argparse.ArgumentParser, progress: bool = True) -> None:
+        p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+        if progress:
+            p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    def checkpoints(p: argparse.ArgumentParser, folder: str) -> None:
+        p.add_argument("--resume", type=Path, metavar="DIR", help=f"continue the interrupted run in this {folder}")
+        p.add_argument(
+            "--checkpoint-every", type=float, default=CHECKPOINT_EVERY, help="seconds between checkpoints (120)"
+        )
+
+    ex = sub.add_parser("explore", help="explore an object and score the learner's place code")
+    common(ex)
+    ex.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
+    ex.add_argument("--steps", type=_positive, default=20_000, help="exploration steps (default 20000)")
+    ex.add_argument("--seed", type=_non_negative, default=0, help="first seed (default 0)")
+    ex.add_argument("--seeds", type=_positive, default=1, help="number of seeds from --seed on (default 1)")
+    ex.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
+    ex.add_argument("--window", type=_positive, default=1_000, help="P_max sliding window phi (default 1000)")
+    ex.add_argument("--heldout-steps", type=_non_negative, default=1_000, help="held-out steps (default 1000)")
+    ex.add_argument("--nu", type=float, default=10.0, help="MSOM activity sharpness nu (default 10)")
+    ex.add_argument(
+        "--object-pose", metavar="random|X,Y,Z,RX,RY,RZ", help="stand the object here (m, degrees; mujoco world)"
+    )
+    ex.add_argument(
+        "--heldout-pose", metavar="same|random|X,Y,Z,RX,RY,RZ", help="the held-out phase's pose (default: same)"
+    )
+    ex.add_argument(
+        "--frame",
+        default="object",
+        choices=("object", "world"),
+        help="x(t) as felt (object, default), or plus the palm's world-frame position (world: a control)",
+    )
+    learner(ex)
+    ex.add_argument("--out", type=Path, help="also write the JSON result to this file")
+    ex.add_argument(
+        "--checkpoint",
+        metavar="DIR|none",
+        help=f"checkpoint into DIR (none: never; default: a folder of {EXPLORE_CHECKPOINTS}/ for runs on the mujoco "
+        f"world of {LONG_EXPLORE} seed-steps or more)",
+    )
+    checkpoints(ex, "checkpoint folder")
+    record(ex)
+    outputs(ex)
+    ex.set_defaults(run=cmd_explore)
+
+    gr = sub.add_parser("graph", help="the reference state graph reachable from the RL start")
+    common(gr)
+    outputs(gr)
+    gr.set_defaults(run=cmd_graph)
+
+    re = sub.add_parser("reach", help="goal-oriented learning on the learner (Algorithm 1) against the baseline")
+    re.add_argument("--object", default="cube", help=OBJECT_HELP)
+    mesh_scale(re)
+    re.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
+    re.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
+    re.add_argument("--mode", default="paper", choices=MODES, help="default paper")
+    re.add_argument("--seeds", type=_positive, default=30, help="number of seeds (default 30)")
+    re.add_argument("--seed", type=_non_negative, default=0, help="first seed (default 0)")
+    re.add_argument("--epochs", type=_positive, default=50_000, help="epochs, stage 1 included (default 50000)")
+    re.add_argument("--representation-epochs", type=_non_negative, default=50, help="stage 1 epochs (default 50)")
+    learner(re)
+    re.add_argument("--out", type=Path, help="output folder (default runs/reach/...)")
+    checkpoints(re, "output folder")
+    record(re)
+    outputs(re)
+    re.set_defaults(run=cmd_reach)
+
+    ck = sub.add_parser("check-physics", help="agreement of the MuJoCo hand with the reference rules")
+    common(ck)
+    ck.add_argument("--walk", type=_non_negative, default=2_000, help="random-walk actions (default 2000)")
+    ck.add_argument("--seed", type=_non_negative, default=0, help="seed of the walk (default 0)")
+    record(ck)
+    outputs(ck)
+    ck.set_defaults(run=cmd_check_physics)
+
+    co = sub.add_parser("compile", help="run every state-action pair through MuJoCo into a cached table")
+    common(co)
+    co.add_argument("--runs", type=_positive, default=3, help="runs per pair: the nominal start, then perturbed")
+    co.add_argument("--seed", type=_non_negative, default=0, help="seed of the perturbations (default 0)")
+    co.add_argument("--out", type=Path, help="table file (default: the cache that --world table reads)")
+    outputs(co)
+    co.set_defaults(run=cmd_compile)
+
+    rp = sub.add_parser("reproduce", help="the paper's experiments in one sweep, with REPORT.md")
+    rp.add_argument("--quick", action="store_true", help="10 seeds, short runs: the same code paths in minutes")
+    rp.add_argument("--out", type=Path, help="output folder (default runs/reproduce or runs/reproduce-quick)")
+    rp.add_argument("--ray", metavar="ADDRESS|local", help="run on Ray: a cluster's address (or auto), or local")
+    rp.add_argument("--workers", type=_positive, help="parallel runs (default: all cores)")
+    rp.add_argument("--quiet", action="store_true", help="no progress bar")
+    learner(rp, side=False)
+    rp.set_defaults(run=cmd_reproduce)
+
+    mi = sub.add_parser("mesh-info", help="what the project will do with a mesh file")
+    mi.add_argument("mesh", type=Path, metavar="PATH", help="STL, OBJ, PLY or GLB")
+    mesh_scale(mi)
+    mi.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    mi.set_defaults(run=cmd_mesh_info)
+
+    pl = sub.add_parser("plot", help="a PNG summary of a recording (hit map, unit-location map, curves)")
+    pl.add_argument("recording", type=Path, metavar="PATH.rrd", help="a recording made with --record")
+    pl.add_argument("--out", type=Path, help="the PNG (default: PATH.png)")
+    pl.set_defaults(run=cmd_plot)
+    return parser
+
+
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    import torch
+
+    torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
+    # SIGTERM ends a run as Ctrl-C does: files are closed whole. A job started in the background
+    # by a non-interactive shell inherits SIGINT ignored, and Python then never raises
+    # KeyboardInterrupt; a run must stop cleanly on SIGINT all the same.
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+    signal.signal(signal.SIGTERM, _terminate)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return args.run(args)
+    except (UsageError, *USER_ERRORS) as e:
+        print(f"haptics {args.command}: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"haptics {args.command}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:  # as they were (main may be called in a process that goes on: a test, a notebook)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,131 @@
+"""What the project makes of an object: the reference state graph (``haptics graph``) and
+what will be done with a mesh file (``haptics mesh-info``)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from pathlib import Path
+
+from haptics.objects.box import Box
+from haptics.objects.mesh import read_mesh
+from haptics.objects.patches import PatchedMesh
+from haptics.objects.polycube import Polycube
+from haptics.physics.surface import SurfaceHands
+from haptics.rules.hands import ArticulatedRules, rules_for
+from haptics.rules.table import compile_rules
+
+
+def graph_summary(obj: Box, hand: str, progress: Callable[[int], None] | None = None) -> dict:
+    """The reference state graph reachable from the RL start, as ``haptics graph --json`` prints
+    it; ``progress`` is told of every thousand states found (a large box has hundreds of thousands)."""
+    table = compile_rules(rules_for(hand, obj), progress=progress)
+    names = table.actions.names
+    transitions = [
+        [s, names[a], int(table.next[s, a])]
+        for s in range(table.n_states)
+        for a in range(len(names))
+        if table.next[s, a] >= 0
+    ]
+    return {
+        "object": obj.name,
+        "hand": hand,
+        "actions": list(names),
+        "states": [table.describe_state(s) for s in range(table.n_states)],
+        "transitions": transitions,
+        "locations": [{"id": loc.id, "face": loc.face, "u": loc.u, "v": loc.v} for loc in obj.locations],
+        "geodesic": obj.geodesic().tolist(),
+        "start": table.start,
+        "goal": table.goal,
+        "shortest": [names[a] for a in table.shortest_to_goal()],
+    }
+
+
+@dataclasses.dataclass
+class MeshReport:
+    """What the project will do with a mesh (``haptics mesh-info``)."""
+
+    path: str
+    vertices: int
+    faces: int
+    watertight: str
+    """``yes`` or ``repaired`` (holes filled, with a warning)."""
+    cells_per_unit: float
+    """Scale from the file's units to cells."""
+    size_cells: tuple[float, float, float]
+    kind: str
+    """``box``, ``polycube`` or ``curved``."""
+    cells: int | None
+    """Unit cells (None for a curved object)."""
+    convex: bool
+    collision: str
+    """How MuJoCo collides it."""
+    locations: int
+    """Unit squares, or a curved object's patches."""
+    reachable_locations: int
+    """Squares the palm/finger hand can touch from the RL start (reference rules); on a curved
+    object, patches on which the palm, placed by MuJoCo, comes to rest touching."""
+    states: int | None
+    """Hand states reachable from the RL start (None for a curved object: its states are continuous)."""
+    symmetries: int
+    """Proper rotations mapping the object onto itself (on a curved object: axis-aligned ones)."""
+    symmetry_note: str = ""
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+def mesh_info(path: str | Path, scale: float | None = None, units: str | None = None) -> MeshReport:
+    """Everything ``haptics mesh-info`` prints about a mesh file."""
+    path = Path(path)
+    mesh, watertight, cells_per_unit, obj = read_mesh(path, scale, units)
+    common = dict(
+        path=str(path),
+        vertices=len(mesh.vertices),
+        faces=len(mesh.faces),
+        watertight=watertight,
+        cells_per_unit=cells_per_unit,
+        size_cells=tuple(round(float(x), 3) for x in obj.size),
+        locations=obj.n_locations,
+    )
+    if isinstance(obj, PatchedMesh):
+        parts = obj.collision_parts()
+        sym = obj.symmetry()
+        note = "a sphere: without landmarks every patch is one orbit" if sym.sphere else ""
+        if not sym.sphere and sym.kept < sym.mesh_rotations:
+            note = f"{sym.kept} of them map the patches onto themselves (the ceiling counts those)"
+        return MeshReport(
+            **common,
+            kind="curved",
+            cells=None,
+            convex=parts.convex,
+            collision=parts.describe(),
+            reachable_locations=_resting_patches(obj),
+            states=None,
+            symmetries=sym.mesh_rotations,
+            symmetry_note=note,
+        )
+    table = compile_rules(ArticulatedRules(obj))
+    kind = "box" if not isinstance(obj, Polycube) else "polycube"
+    n_cells = obj.size[0] * obj.size[1] * obj.size[2] if kind == "box" else len(obj.cells)
+    convex = kind == "box"
+    return MeshReport(
+        **common,
+        kind=kind,
+        cells=n_cells,
+        convex=convex,
+        collision="one mesh geom (convex: its hull is exact)" if convex else f"{n_cells} box geoms, one per cell",
+        reachable_locations=len(set(table.location.tolist())),
+        states=table.n_states,
+        symmetries=len(obj.rotations()),
+    )
+
+
+def _resting_patches(obj) -> int:
+    """Patches on which a palm placed at the middle, heading along x, rests touching (MuJoCo)."""
+    hands = SurfaceHands(obj, [[]])
+    cell = hands.cell
+    return sum(
+        bool(hands.place_poses([hands.pose_at(obj.centres[p] * cell, 0.0)], [0])[0].contacts[0])
+        for p in range(obj.n_locations)
+    )

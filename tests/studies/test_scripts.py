@@ -1,0 +1,132 @@
+"""Every script runs as a user would run it, on a tiny budget, and says what it measured."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from haptics.worlds import WorldFactory, WorldSpec
+from learning.explore import ExploreConfig, explore
+from learning.learners.clone import CloneConfig
+from studies import oracle
+from studies.reproduce import world_of
+
+ROOT = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "MUJOCO_GL": "disable"}
+
+
+def script(name: str, *args: str) -> str:
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "scripts" / name), *args],
+        capture_output=True,
+        text=True,
+        env=ENV,
+        cwd=ROOT,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+@pytest.mark.parametrize(
+    ("name", "args", "needle"),
+    [
+        ("bench_explore.py", ["--steps", "40", "--batch", "3"], "ratio batched / single"),
+        pytest.param(
+            "bench_physics.py",
+            ["--actions", "30", "--batch", "1", "3"],
+            "ratio measured / bound",
+            marks=pytest.mark.mujoco,
+        ),
+        (
+            "bench_reach.py",
+            ["--seeds", "3", "--epochs", "4", "--torch-epochs", "2", "--naive-seeds", "1"],
+            "epochs: True",
+        ),
+        ("literal_ceiling.py", ["--epochs", "40"], "e / (e + 9) = 0.232"),
+        pytest.param(
+            "bench_record.py",
+            ["--steps", "20", "--repeats", "1"],
+            "ratio recorded / unrecorded",
+            marks=pytest.mark.mujoco,
+        ),
+        pytest.param(
+            "bench_envs.py", ["--steps", "200", "--physics", "5"], "AsyncVectorEnv, 2 envs", marks=pytest.mark.mujoco
+        ),
+        ("bench_clone.py", ["--steps", "300", "--units", "40", "--iterations", "2"], "ratio stepwise / blocked"),
+    ],
+)
+def test_benchmarks_and_studies_run(name, args, needle):
+    assert needle in script(name, *args)
+
+
+def test_summarize_and_plot_explore_results(tmp_path):
+    out = tmp_path / "r.json"
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "studies.cli",
+            "explore",
+            "--steps",
+            "60",
+            "--window",
+            "20",
+            "--heldout-steps",
+            "20",
+            "--seeds",
+            "2",
+            "--landmarks",
+            "3",
+            "--quiet",
+            "--out",
+            str(out),
+        ],
+        check=True,
+        env=ENV,
+        capture_output=True,
+    )
+    table = script("summarize_explore.py", str(out))
+    assert "| 2x2x2 | articulated | 3 |" in table
+    png = tmp_path / "f.png"
+    script("plot_explore.py", str(png), str(out))
+    assert png.stat().st_size > 10_000
+    assert json.loads(out.read_text())["config"]["landmarks"] == 3
+
+
+def test_the_true_structure_localises_better_than_the_structure_em_learns():
+    """studies.oracle (scripts/clone_oracle.py): the same protocol (cube, palm/finger, 4 landmarks, 3000 steps)
+    with the world's true automaton in place of each EM fit names the square held out more often
+    than the clone HMM that learns it."""
+    seeds, steps, heldout = 2, 3000, 500
+    true = oracle.run("cube", "articulated", 4, seeds, steps, heldout)
+    config = ExploreConfig(steps=steps, heldout_steps=heldout, learner=CloneConfig(units=400))
+    world = WorldFactory(WorldSpec(world=world_of("articulated"), landmarks=4))
+    learned = np.mean([f.p_max for f in explore(world, list(range(seeds)), config).held_out])
+    assert true["p_max"] > learned > 1 / 24
+
+
+def test_same_results_compares_results_and_lists_what_only_the_layout_changed(tmp_path):
+    """scripts/same_results.py: identical results in the old and the new configuration layouts
+    compare equal (the layout change and added keys listed); any changed figure is a difference."""
+    old = {
+        "p_max": {"mean": 0.5, "per_seed": [0.5]},
+        "wall_s": 3.0,
+        "config": {"learner": "msom", "msom": {"side": 10, "nu": 10.0}, "hopfield": {"units": 100}, "steps": 9},
+    }
+    new = {"p_max": {"mean": 0.5, "per_seed": [0.5]}, "wall_s": 4.0,
+           "config": {"learner": {"name": "msom", "side": 10, "nu": 10.0}, "steps": 9, "frame": "object"}}  # fmt: skip
+    a, b, c = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    for folder, summary in ((a, old), (b, new), (c, {**new, "p_max": {"mean": 0.6, "per_seed": [0.6]}})):
+        folder.mkdir()
+        (folder / "explore.json").write_text(json.dumps(summary))
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "same_results.py"), "compare", str(a), str(b)],
+                       capture_output=True, text=True, env=ENV)  # fmt: skip
+    assert r.returncode == 0 and "results identical" in r.stdout and "config.frame added" in r.stdout
+    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "same_results.py"), "compare", str(a), str(c)],
+                       capture_output=True, text=True, env=ENV)  # fmt: skip
+    assert r.returncode == 1 and "p_max.mean: 0.5 != 0.6" in r.stdout
