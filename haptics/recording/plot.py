@@ -82,7 +82,7 @@ def plot_recording(path: Path, out: Path) -> Path:
             _draw_scene(ax, data["scene"])
         elif panel == "hit_map":
             im = ax.imshow(data["hit_map"], aspect="auto", interpolation="nearest", cmap="viridis")
-            ax.set(title="hit map", xlabel="location", ylabel="MSOM unit")
+            ax.set(title="hit map", xlabel="location", ylabel="unit (of the learner)")
             fig.colorbar(im, ax=ax, label="hits")
         elif panel == "unit_location":
             ax.imshow(data["unit_location"], interpolation="nearest")
