@@ -115,10 +115,6 @@ class WorldFactory:
         self.log = log or (lambda msg: print(f"haptics: {msg}", file=sys.stderr))
         """Where a long first step (compiling a physics table) is announced."""
 
-    @property
-    def name(self) -> str:
-        return self.spec.world
-
     def __call__(self, rngs: Sequence[np.random.Generator]) -> World:
         landmarks = [draw_landmarks(self.obj.n_locations, self.landmarks, r) for r in rngs]
         return self.build(landmarks)

@@ -85,7 +85,6 @@ class HapticTask:
         self.max_attempts, self.max_steps = max_attempts, max_steps
         self.obj = factory.obj
         self.world = factory([streams(seed).landmarks])
-        self.world_name = world
         self.goal = self.world.goal()
         self.n_actions = len(self.world.action_names)
         self.learner = None
