@@ -5,7 +5,10 @@ One step: the generator proposes action probabilities from the current pattern; 
 sampled proportionally among those not yet tried at this step; the world tries it; the
 generator learns whether it was allowed; refused ones are followed by another sample, until
 one is allowed. The executed action's x(t) goes to the learner, and the metrics score the new
-pattern against the hit map as it stood before this step, then add the step to it.
+pattern against the hit map as it stood before this step, then add the step to it. A hand that
+has tried every action of a step and had none allowed is at a dead end (a crevice, a spike of a
+curved object): it is put elsewhere (``World.reset`` of that hand, drawn from the phase's own
+stream), starts a new sequence there, and the step goes on.
 
 A run is an ``ExploreState`` stepped to its end by ``run``: the online phase (learning), then
 the held-out phase (everything frozen, a fresh start). Everything a run needs to go on lives in
@@ -34,6 +37,10 @@ LearnerFactory = Callable[[World, Sequence[np.random.Generator]], SequenceLearne
 
 ONLINE, HELD_OUT, DONE = "online", "held-out", "done"
 """The phases of a run."""
+MAX_PLACEMENTS = 100
+"""Placements one hand may be given within one step (each after every action was refused at the
+last) before the world counts as broken (``NoActionAllowed``); a world that cannot place a hand
+anywhere says so itself first."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -276,9 +283,21 @@ def step(state: ExploreState, world: World, observer: Observer | None = None) ->
     tried = np.zeros((batch, n_actions), bool)
     pending = np.ones(batch, bool)
     x = np.zeros((batch, world.input_size))
+    placed = np.zeros(batch, dtype=np.int64)
     while pending.any():
-        if tried[pending].all(axis=1).any():
-            raise NoActionAllowed(f"step {t}: a hand has tried every action and none was allowed")
+        stuck = pending & tried.all(axis=1)
+        if stuck.any():
+            # A dead end (a crevice, a spike): nothing is allowed here, so the hand is put elsewhere,
+            # drawn from the phase's own stream, and starts a new sequence there.
+            placed[stuck] += 1
+            if placed.max() > MAX_PLACEMENTS:
+                raise NoActionAllowed(
+                    f"step {t}: a hand was placed {MAX_PLACEMENTS} times and no action was allowed at any placement"
+                )
+            world.reset("random", rngs, rows=stuck)
+            learner.reset_context(stuck)
+            state.pattern = np.where(stuck[:, None], learner.initial_pattern(), state.pattern)
+            tried[stuck] = False
         hidden, probs = generator.forward(state.pattern)
         action = sample_untried(probs.numpy(), tried, pending, rngs)
         percept = world.step(action, active=pending)

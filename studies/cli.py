@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING
 
 from haptics.files import BadOutputPath, atomic_write, check_directory, check_writable
 from haptics.objects import BadObject, parse_object
+from haptics.objects.repair import DEFAULT_LEVEL as DEFAULT_REPAIR
+from haptics.objects.repair import LEVELS as REPAIR_LEVELS
 from haptics.physics import BadScene, BadTable, HandTooLarge
 from haptics.rules import HANDS, rules_for
 from haptics.rules.table import compile_rules
@@ -138,6 +140,8 @@ def _world(args: argparse.Namespace, hand: str | None = None, placement=None, fr
         landmarks=args.landmarks,
         scale=args.scale,
         units=args.units,
+        repair=args.repair,
+        piece=args.piece,
         placement=placement,
         frame=frame,
     )
@@ -243,7 +247,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
 def cmd_graph(args: argparse.Namespace) -> int:
     from studies.describe import graph_summary
 
-    obj = needs_rules(parse_object(args.object, args.scale, args.units), "`haptics graph`")
+    obj = needs_rules(parse_object(args.object, args.scale, args.units, args.repair, args.piece), "`haptics graph`")
     large = obj.n_locations >= LARGE_GRAPH
     with progress_bar(None, f"graph of {obj.name}", large and not args.quiet, unit="state") as tick:
         graph = graph_summary(obj, args.hand, progress=tick)
@@ -294,6 +298,8 @@ def _resumed_reach(directory: Path) -> ReachSpec:
         landmarks=context["landmarks"],
         scale=context.get("object_scale"),
         units=context.get("object_units"),
+        repair=context.get("object_repair", DEFAULT_REPAIR),
+        piece=context.get("object_piece"),
     )
     return ReachSpec(world, tuple(facts["seeds"]), reach_config(facts))
 
@@ -355,7 +361,9 @@ def cmd_reach(args: argparse.Namespace) -> int:
 def _physical_object(args: argparse.Namespace):
     """The object of a command that runs the physical hand against the rules."""
     needs_physical_hand(args.hand, f"`haptics {args.command}`")
-    return needs_rules(parse_object(args.object, args.scale, args.units), f"`haptics {args.command}`")
+    return needs_rules(
+        parse_object(args.object, args.scale, args.units, args.repair, args.piece), f"`haptics {args.command}`"
+    )
 
 
 def _pairs(obj) -> int:
@@ -423,22 +431,43 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
-OBJECT_HELP = "cube, cuboid, XxYxZ (unit cells) or a mesh file (STL, OBJ, PLY, GLB); default cube"
+OBJECT_HELP = "cube, cuboid, XxYxZ (unit cells) or a mesh file (STL, OBJ, PLY, OFF, GLB, MJCF); default cube"
 
 
 def cmd_mesh_info(args: argparse.Namespace) -> int:
-    from studies.describe import mesh_info
+    import numpy as np
 
-    report = mesh_info(args.mesh, args.scale, args.units)
+    from haptics.objects.landmarks import draw_landmarks
+    from haptics.objects.mesh import read_mesh
+    from studies.describe import describe_read
+
+    png = check_writable(args.png, "picture (--png)") if args.png is not None else None
+    read = read_mesh(args.mesh, args.scale, args.units, args.repair, args.piece)
+    report = describe_read(read)
+    if png is not None:
+        from studies.mesh_picture import draw_object
+
+        if not 0 <= args.landmarks <= read.obj.n_locations:
+            raise UsageError(f"--landmarks {args.landmarks}: the object has {read.obj.n_locations} locations")
+        landmarks = draw_landmarks(read.obj.n_locations, args.landmarks, np.random.default_rng(args.seed))
+        draw_object(read.obj, png, landmarks, original=read.file_in_cells(), repairs=read.steps)
     if args.json:
         print(json.dumps(report.as_dict()))
         return 0
     size = " x ".join(f"{s:g}" for s in report.size_cells)
-    print(f"{report.path}: {report.vertices} vertices, {report.faces} faces, watertight: {report.watertight}")
-    print(f"  scale: {report.cells_per_unit:g} cells per file unit; size {size} cells")
+    cm = " x ".join(f"{s:g}" for s in report.size_cm)
+    source = "" if report.source == "mesh" else f" ({report.source})"
+    print(f"{report.path}: {report.vertices} vertices, {report.faces} faces{source}, watertight: {report.watertight}")
+    print(f"  scale: {report.cells_per_unit:g} cells per file unit ({report.scale_from}); size {size} cells = {cm} cm")
+    for step in report.repairs:
+        moved = f", within {step['deviation']:.3f} cells of the file" if step["deviation"] > 0 else ""
+        volume = f", volume {100 * step['volume_change']:+.1f} %" if step["volume_change"] is not None else ""
+        print(f"  repair: {step['name']}: {step['detail']}{moved}{volume}")
+    if png is not None:
+        print(f"  picture: {png}")
     shape = "convex" if report.convex else "concave"
     if report.kind == "curved":
-        print(f"  object: curved (not made of unit cells), {shape}")
+        print(f"  object: curved (not made of unit cells), {shape}, {report.final_faces} faces")
         print(f"  collision: {report.collision}")
         print(f"  locations: {report.locations} surface patches of about one cell")
         print(f"  the palm rests on {report.reachable_locations} of them (placed there in MuJoCo)")
@@ -479,6 +508,14 @@ def build_parser() -> argparse.ArgumentParser:
     def mesh_scale(p: argparse.ArgumentParser) -> None:
         p.add_argument("--scale", type=float, help="mesh objects: cells per file unit (default: the mesh's own grid)")
         p.add_argument("--units", choices=("m", "cm", "mm"), help="mesh objects: the file's units (a cell is 5 cm)")
+        p.add_argument(
+            "--repair",
+            choices=REPAIR_LEVELS,
+            default=DEFAULT_REPAIR,
+            help="mesh objects: none (lossless fixes only), safe (plus filling holes, joining overlapping parts, "
+            "decimating) or full (plus a watertight remesh of what stays open); default full",
+        )
+        p.add_argument("--piece", type=int, help="mesh objects of several separate pieces: which one (1 = the largest)")
 
     def common(p: argparse.ArgumentParser) -> None:
         p.add_argument("--object", default="cube", help=OBJECT_HELP)
@@ -592,9 +629,17 @@ def build_parser() -> argparse.ArgumentParser:
     rp.set_defaults(run=cmd_reproduce)
 
     mi = sub.add_parser("mesh-info", help="what the project will do with a mesh file")
-    mi.add_argument("mesh", type=Path, metavar="PATH", help="STL, OBJ, PLY or GLB")
+    mi.add_argument("mesh", type=Path, metavar="PATH", help="STL, OBJ, PLY, OFF, GLB/glTF or an MJCF object model")
     mesh_scale(mi)
     mi.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    mi.add_argument(
+        "--png",
+        type=Path,
+        metavar="OUT",
+        help="draw the object as the hand will know it: its locations, landmarks, collision parts, what repair changed",
+    )
+    mi.add_argument("--landmarks", type=int, default=4, help="landmarks drawn in the picture (default 4)")
+    mi.add_argument("--seed", type=int, default=0, help="seed of the landmarks drawn (default 0)")
     mi.set_defaults(run=cmd_mesh_info)
 
     pl = sub.add_parser("plot", help="a PNG summary of a recording (hit map, unit-location map, curves)")

@@ -8,9 +8,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from haptics.objects.box import Box
-from haptics.objects.mesh import read_mesh
+from haptics.objects.mesh import CELL_METRES, MeshRead, read_mesh
 from haptics.objects.patches import PatchedMesh
 from haptics.objects.polycube import Polycube
+from haptics.objects.repair import DEFAULT_LEVEL
 from haptics.physics.surface import SurfaceHands
 from haptics.rules.hands import ArticulatedRules, rules_for
 from haptics.rules.table import compile_rules
@@ -48,8 +49,9 @@ class MeshReport:
     path: str
     vertices: int
     faces: int
+    """Of the file (vertices welded)."""
     watertight: str
-    """``yes`` or ``repaired`` (holes filled, with a warning)."""
+    """``yes`` (as read) or ``repaired``."""
     cells_per_unit: float
     """Scale from the file's units to cells."""
     size_cells: tuple[float, float, float]
@@ -70,23 +72,58 @@ class MeshReport:
     symmetries: int
     """Proper rotations mapping the object onto itself (on a curved object: axis-aligned ones)."""
     symmetry_note: str = ""
+    source: str = "mesh"
+    """What the file held: ``mesh``, ``scene of N mesh nodes``, ``MJCF model: ...``."""
+    scale_from: str = ""
+    """How the scale was chosen: ``metres``, ``fitted``, ``own grid``, ``--scale``, ``--units cm``."""
+    size_cm: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """The object's physical size in the scene (a cell is 5 cm)."""
+    repairs: list[dict] = dataclasses.field(default_factory=list)
+    """Each repair step that changed something: name, detail, deviation (cells), volume_change."""
+    deviation: float = 0.0
+    """Largest distance, in cells, a repair moved the surface from the file's."""
+    pieces: int = 1
+    """Separate objects in the file (``--piece`` chose one when more)."""
+    parts: int = 1
+    """Convex parts MuJoCo collides it as (boxes: geoms)."""
+    final_faces: int = 0
+    """Faces of the surface the object is made of (after repair)."""
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
 
 
-def mesh_info(path: str | Path, scale: float | None = None, units: str | None = None) -> MeshReport:
+def mesh_info(
+    path: str | Path,
+    scale: float | None = None,
+    units: str | None = None,
+    repair: str = DEFAULT_LEVEL,
+    piece: int | None = None,
+) -> MeshReport:
     """Everything ``haptics mesh-info`` prints about a mesh file."""
     path = Path(path)
-    mesh, watertight, cells_per_unit, obj = read_mesh(path, scale, units)
+    read = read_mesh(path, scale, units, repair, piece)
+    return describe_read(read)
+
+
+def describe_read(read: MeshRead) -> MeshReport:
+    """The report of a mesh file already read (``haptics.objects.mesh.read_mesh``)."""
+    obj = read.obj
     common = dict(
-        path=str(path),
-        vertices=len(mesh.vertices),
-        faces=len(mesh.faces),
-        watertight=watertight,
-        cells_per_unit=cells_per_unit,
+        path=str(read.path),
+        vertices=len(read.file.vertices),
+        faces=len(read.file.faces),
+        watertight=read.watertight,
+        cells_per_unit=read.cells_per_unit,
         size_cells=tuple(round(float(x), 3) for x in obj.size),
         locations=obj.n_locations,
+        source=read.source,
+        scale_from=read.scale_from,
+        size_cm=tuple(round(float(x) * CELL_METRES * 100, 1) for x in obj.size),
+        repairs=[s.as_dict() for s in read.steps],
+        deviation=read.deviation,
+        pieces=read.pieces,
+        final_faces=len(read.mesh.faces),
     )
     if isinstance(obj, PatchedMesh):
         parts = obj.collision_parts()
@@ -100,6 +137,7 @@ def mesh_info(path: str | Path, scale: float | None = None, units: str | None = 
             cells=None,
             convex=parts.convex,
             collision=parts.describe(),
+            parts=len(parts.parts),
             reachable_locations=_resting_patches(obj),
             states=None,
             symmetries=sym.mesh_rotations,
@@ -115,6 +153,7 @@ def mesh_info(path: str | Path, scale: float | None = None, units: str | None = 
         cells=n_cells,
         convex=convex,
         collision="one mesh geom (convex: its hull is exact)" if convex else f"{n_cells} box geoms, one per cell",
+        parts=1 if convex else n_cells,
         reachable_locations=len(set(table.location.tolist())),
         states=table.n_states,
         symmetries=len(obj.rotations()),

@@ -106,6 +106,8 @@ def reach_context(spec: ReachSpec, factory: WorldFactory) -> dict:
         "object_spec": spec.world.object,
         "object_scale": spec.world.scale,
         "object_units": spec.world.units,
+        "object_repair": spec.world.repair,
+        "object_piece": spec.world.piece,
         "locations": factory.obj.n_locations,
         "hand": spec.world.hand,
         "world": spec.world.world,

@@ -146,6 +146,8 @@ def explore_table(summary: dict) -> str:
             f"{physics['blocked'] / n:.2f} blocked, {physics['lost_contact'] / n:.2f} lost contact, "
             f"{physics['faults']} faults"
         )
+        if physics.get("placements_refused"):  # results written before placements were counted lack it
+            lines[-1] += f"; {physics['placements']} placements, {physics['placements_refused']} refused"
     return head + "\n".join(lines)
 
 

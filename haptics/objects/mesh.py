@@ -1,5 +1,5 @@
-"""User meshes as objects: import (STL, OBJ, PLY, GLB through trimesh), validate, scale to
-cells and, for meshes made of unit cells, read the cells.
+"""User meshes as objects: read (``haptics.objects.formats``), repaired where needed
+(``haptics.objects.repair``), scaled to cells and, for meshes made of unit cells, read as cells.
 
 A mesh whose faces are axis-aligned and whose vertices lie on a grid is a polycube (a box,
 an L, a T, stairs, an open box...): its cells are found by ray parity at every cell centre
@@ -14,27 +14,25 @@ the physical hand explores it live (``haptics.physics.surface``), colliding with
 
 from __future__ import annotations
 
-import warnings
+import dataclasses
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 from haptics.objects.box import BadObject, Box
+from haptics.objects.formats import SUFFIXES, BadMesh, read_geometry
 from haptics.objects.patches import PatchedMesh
 from haptics.objects.polycube import Polycube
+from haptics.objects.repair import DEFAULT_LEVEL, Step, check_level, lossless
+from haptics.objects.repair import repair as repair_mesh
 
-MESH_SUFFIXES = (".stl", ".obj", ".ply", ".glb", ".gltf", ".off")
-MAX_FACES = 200_000
-"""More faces than this are refused (with the count): a unit-cell object needs far fewer."""
+MESH_SUFFIXES = SUFFIXES
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
 CELL_METRES = 0.05
 """One cell in metres (``haptics.physics.scene.SceneConfig.cell``): the hand's pads are 4.5 cm."""
 GRID_TOLERANCE = 1e-6
 """Vertices within this many cells of a grid point count as on it."""
-
-
-class BadMesh(BadObject):
-    """A mesh file that cannot be made an object; the message names the file and the problem."""
 
 
 class NotCells(BadMesh):
@@ -51,47 +49,41 @@ def is_mesh_path(spec: str) -> bool:
     return Path(spec).suffix.lower() in MESH_SUFFIXES or Path(spec).is_file()
 
 
-def _load(path: Path):
-    import trimesh
+@dataclasses.dataclass
+class MeshRead:
+    """A mesh file read, repaired and made an object, with what was done to it."""
 
-    if not path.is_file():
-        raise BadMesh(f"{path}: no such file")
-    if path.suffix.lower() not in MESH_SUFFIXES:
-        raise BadMesh(f"{path}: not a mesh file (expected one of {', '.join(MESH_SUFFIXES)})")
-    try:
-        mesh = trimesh.load(str(path), force="mesh", process=False)
-    except Exception as e:  # trimesh raises many kinds of errors for files it cannot parse
-        raise BadMesh(f"{path}: cannot read the mesh ({type(e).__name__}: {e})") from e
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0 or len(mesh.vertices) == 0:
-        raise BadMesh(f"{path}: the mesh is empty (no faces)")
-    return mesh
+    path: Path
+    file: trimesh.Trimesh
+    """The file's surface (vertices welded, nothing moved), in its units: what repair is measured against."""
+    mesh: trimesh.Trimesh
+    """The surface the object is made of (repaired), in the file's units."""
+    watertight: str
+    """``yes`` (as read) or ``repaired``."""
+    cells_per_unit: float
+    scale_from: str
+    """How ``cells_per_unit`` was chosen (``metres``, ``--units cm``, ``--scale``, ``own grid``, ``fitted``)."""
+    obj: Box | PatchedMesh
+    steps: list[Step]
+    """The repair steps that changed something (``haptics.objects.repair``)."""
+    source: str
+    """What the file held (``mesh``, ``scene of N mesh nodes``, ``MJCF model: ...``)."""
+    pieces: int = 1
+    """Separate objects in the file (one was chosen with ``--piece`` when more)."""
+    given_parts: bool = False
+    """The collision parts are the file's (an MJCF model's collision geoms)."""
 
+    @property
+    def deviation(self) -> float:
+        """Largest distance, in cells, a repair moved the surface from the file's."""
+        return max((s.deviation for s in self.steps), default=0.0)
 
-def _validate(path: Path, mesh) -> str:
-    """Checks in the order a user would fix them; returns ``yes`` or ``repaired`` (watertight)."""
-    import trimesh
-
-    if not np.isfinite(mesh.vertices).all():
-        bad = int((~np.isfinite(mesh.vertices)).any(axis=1).sum())
-        raise BadMesh(f"{path}: {bad} vertices have NaN or infinite coordinates")
-    if len(mesh.faces) > MAX_FACES:
-        raise BadMesh(f"{path}: {len(mesh.faces)} faces, more than the {MAX_FACES} allowed; simplify it first")
-    degenerate = int((mesh.area_faces <= 1e-12 * max(mesh.scale, 1e-12) ** 2).sum())
-    if degenerate:
-        raise BadMesh(f"{path}: {degenerate} degenerate faces (zero area)")
-    mesh.merge_vertices()
-    watertight = "yes"
-    if not mesh.is_watertight:
-        trimesh.repair.fill_holes(mesh)
-        if not mesh.is_watertight:
-            raise BadMesh(f"{path}: the mesh is not watertight (open edges that trimesh cannot close)")
-        warnings.warn(f"{path}: the mesh was not watertight; holes were filled", stacklevel=3)
-        watertight = "repaired"
-    if not mesh.is_winding_consistent:
-        raise BadMesh(f"{path}: inconsistent winding (neighbouring faces point opposite ways)")
-    if mesh.volume < 0:
-        mesh.invert()  # consistently wound inside out: turn it the right way
-    return watertight
+    def file_in_cells(self) -> trimesh.Trimesh:
+        """The file's surface in the object's frame (cells), for pictures of what repair changed."""
+        out = self.file.copy()
+        out.apply_scale(self.cells_per_unit)
+        out.apply_translation(-self.mesh.bounds[0] * self.cells_per_unit)
+        return out
 
 
 MAX_CELLS = 2_000
@@ -187,70 +179,140 @@ def shown_size(extent) -> str:
     return " x ".join(f"{e:.3g}" for e in extent)
 
 
-def load_object(path: str | Path, scale: float | None = None, units: str | None = None) -> Box | PatchedMesh:
+def load_object(
+    path: str | Path,
+    scale: float | None = None,
+    units: str | None = None,
+    repair: str = DEFAULT_LEVEL,
+    piece: int | None = None,
+) -> Box | PatchedMesh:
     """The object a mesh file describes, in cells.
 
     ``scale`` is cells per file unit; ``units`` (``m``, ``cm``, ``mm``) converts through the
     5 cm cell; neither: metres when the vertices lie on the 5 cm grid (a cell the size of the
-    hand), else the largest grid the vertices lie on is one cell (a mesh drawn in cells).
+    hand) or a curved object's size is plausible in metres, else the largest grid the vertices
+    lie on is one cell (a mesh drawn in cells). ``repair`` is a level of
+    ``haptics.objects.repair.LEVELS``; ``piece`` chooses one of several separate objects.
     """
-    return read_mesh(Path(path), scale, units)[3]
+    return read_mesh(Path(path), scale, units, repair, piece).obj
 
 
-def read_mesh(path: Path, scale: float | None, units: str | None):
-    """``(mesh, watertight, cells per unit, object)``: the file read and checked once."""
-    mesh = _load(path)
-    watertight = _validate(path, mesh)
-    if np.isclose(np.abs(mesh.face_normals).max(axis=1), 1.0, atol=1e-6).all():
-        try:
-            cells_per_unit = _scale(path, mesh, scale, units)
-            cube = Polycube(_cells(path, mesh, cells_per_unit), name=path.stem)
-        except NotCells:
-            pass  # axis-aligned but off the grid: a curved object after all
-        else:
-            if not np.isclose(mesh.area * cells_per_unit**2, cube.n_locations, rtol=1e-6):
-                raise BadMesh(f"{path}: the surface does not match its cells (internal or doubled faces?)")
-            return mesh, watertight, cells_per_unit, Box(cube.size) if cube.is_box else cube
-    return (mesh, watertight, *_curved(path, mesh, scale, units))
+def read_mesh(
+    path: Path,
+    scale: float | None = None,
+    units: str | None = None,
+    repair: str = DEFAULT_LEVEL,
+    piece: int | None = None,
+) -> MeshRead:
+    """The file read, repaired and checked once, with everything ``mesh-info`` reports."""
+    check_level(repair)
+    geometry = read_geometry(path)
+    try:
+        mesh, steps = lossless(geometry.vertices, geometry.faces)
+    except BadObject as e:
+        raise BadMesh(f"{path}: {e}") from e
+    file = mesh.copy()
+    watertight = "yes" if mesh.is_watertight and mesh.is_winding_consistent else "repaired"
+    whole = geometry.parts is None and len(mesh.split(only_watertight=False, repair=False)) == 1
+    found = _as_cells(path, mesh, scale, units) if whole else None
+    if found is not None:
+        cells_per_unit, how, obj = found
+        return MeshRead(path, file, mesh, watertight, cells_per_unit, how, obj, steps, geometry.source)
+    cells_per_unit, how = _curved_scale(path, mesh, scale, units)
+    try:
+        repaired = repair_mesh(mesh, steps, cells_per_unit, repair, piece)
+    except BadObject as e:
+        raise BadMesh(f"{path}: {e}") from e
+    solid = repaired.mesh
+    if how in ("metres", "fitted") and repaired.pieces > 1:
+        cells_per_unit, how = _curved_scale(path, solid, scale, units)  # the chosen piece's own size
+    found = _as_cells(path, solid, scale, units) if geometry.parts is None else None
+    if found is not None:
+        cells_per_unit, how, obj = found
+    else:
+        obj = _curved(path, solid, cells_per_unit, geometry.parts)
+    return MeshRead(
+        path,
+        file,
+        solid,
+        watertight,
+        cells_per_unit,
+        how,
+        obj,
+        repaired.steps,
+        geometry.source,
+        repaired.pieces,
+        geometry.parts is not None,
+    )
+
+
+def _as_cells(path: Path, mesh, scale: float | None, units: str | None):
+    """``(cells per unit, how, Box or Polycube)`` if the closed mesh is made of unit cells, else None."""
+    if not (mesh.is_watertight and mesh.is_winding_consistent):
+        return None
+    if not np.isclose(np.abs(mesh.face_normals).max(axis=1), 1.0, atol=1e-6).all():
+        return None
+    try:
+        cells_per_unit, how = _scale(path, mesh, scale, units)
+        cube = Polycube(_cells(path, mesh, cells_per_unit), name=path.stem)
+    except NotCells:
+        return None  # axis-aligned but off the grid: a curved object after all
+    if not np.isclose(mesh.area * cells_per_unit**2, cube.n_locations, rtol=1e-6):
+        raise BadMesh(f"{path}: the surface does not match its cells (internal or doubled faces?)")
+    return cells_per_unit, how, Box(cube.size) if cube.is_box else cube
 
 
 MAX_PATCHES = 2_000
 """Most patches (cells of area) a curved object may have."""
+MIN_THICKNESS = 0.2
+"""Thinnest extent, in cells (1 cm), of a curved object: a plate or a tray is explored, a sheet is not."""
 
 
-def _curved(path: Path, mesh, scale: float | None, units: str | None):
-    """``(cells per unit, PatchedMesh)`` of a mesh that is not made of unit cells."""
+def _curved_scale(path: Path, mesh, scale: float | None, units: str | None) -> tuple[float, str]:
+    """Cells per file unit of a curved mesh: metres when its size is plausible in metres."""
     if scale is None and units is None:
         largest = float(mesh.extents.max())
-        in_cells = largest / CELL_METRES
+        if largest <= 0:
+            raise BadMesh(f"{path}: the mesh is flat (no extent)")
         lo, hi = CURVED_METRES
-        cells_per_unit = 1.0 / CELL_METRES if lo <= in_cells <= hi else CURVED_DEFAULT_CELLS / largest
-    else:
-        cells_per_unit = _scale(path, mesh, scale, units)
+        if lo <= largest / CELL_METRES <= hi:
+            return 1.0 / CELL_METRES, "metres"
+        return CURVED_DEFAULT_CELLS / largest, "fitted"
+    return _given_scale(scale, units)
+
+
+def _curved(path: Path, mesh, cells_per_unit: float, parts) -> PatchedMesh:
+    """The ``PatchedMesh`` of a repaired mesh that is not made of unit cells."""
     scaled = mesh.copy()
     scaled.apply_scale(cells_per_unit)
-    if (scaled.extents < 1.0 - 1e-6).any():
+    if scaled.extents.max() < 1.0 - 1e-6 or scaled.extents.min() < MIN_THICKNESS:
         raise BadMesh(
             f"{path}: too small for the hand: {shown_size(scaled.extents)} cells at {cells_per_unit:g} cells per unit "
-            "(at least 1 each; one cell is the 5 cm palm)"
+            f"(at least 1 cell long and {MIN_THICKNESS} thick; one cell is the 5 cm palm): give --scale or --units"
         )
     if scaled.area > MAX_PATCHES:
         raise BadMesh(f"{path}: {scaled.area:.0f} cells of surface, more than {MAX_PATCHES}; give a smaller --scale")
+    given = None if parts is None else [(np.asarray(v) * cells_per_unit, np.asarray(f)) for v, f in parts]
     try:
-        return cells_per_unit, PatchedMesh(scaled, name=path.stem)
+        return PatchedMesh(scaled, name=path.stem, parts=given)
     except BadObject as e:
         raise BadMesh(f"{path}: {e}") from e
 
 
-def _scale(path: Path, mesh, scale: float | None, units: str | None) -> float:
+def _given_scale(scale: float | None, units: str | None) -> tuple[float, str]:
     if scale is not None and units is not None:
         raise BadMesh("give --scale or --units, not both")
     if units is not None:
         if units not in UNITS:
             raise BadMesh(f"unknown units {units!r}; use one of {', '.join(UNITS)}")
-        return UNITS[units] / CELL_METRES
-    if scale is not None:
-        if not scale > 0:
-            raise BadMesh(f"--scale must be positive, got {scale}")
-        return float(scale)
-    return _default_scale(path, mesh.vertices)
+        return UNITS[units] / CELL_METRES, f"--units {units}"
+    if not scale > 0:
+        raise BadMesh(f"--scale must be positive, got {scale}")
+    return float(scale), "--scale"
+
+
+def _scale(path: Path, mesh, scale: float | None, units: str | None) -> tuple[float, str]:
+    if scale is not None or units is not None:
+        return _given_scale(scale, units)
+    found = _default_scale(path, mesh.vertices)
+    return found, "metres" if np.isclose(found, 1.0 / CELL_METRES) else "own grid"

@@ -23,11 +23,11 @@ import scipy.sparse.csgraph
 import trimesh
 
 from haptics.objects.box import FACES, BadObject
-from haptics.objects.convex import ConvexParts, convex_parts
+from haptics.objects.convex import ConvexParts, convex_parts, given_parts
 
 MAX_EDGE = 0.25
 """Longest mesh edge, in cells, kept for cutting patches (longer ones are subdivided)."""
-MAX_PATCH_FACES = 120_000
+MAX_PATCH_FACES = 300_000
 """More faces than this after subdivision are refused (the cut would be slow)."""
 LLOYD_STEPS = 3
 SHARP_ANGLE = np.radians(30.0)
@@ -51,9 +51,16 @@ class Symmetry:
 class PatchedMesh:
     """A curved object: a watertight mesh (in cells) and its surface patches."""
 
-    def __init__(self, mesh: trimesh.Trimesh, name: str = "mesh"):
+    def __init__(
+        self, mesh: trimesh.Trimesh, name: str = "mesh", parts: list[tuple[np.ndarray, np.ndarray]] | None = None
+    ):
+        """``mesh`` in cells; ``parts``: the convex parts it collides as, in the same frame, when
+        the file gives them (an MJCF model's collision geoms); None: worked out when needed."""
         mesh = mesh.copy()
-        mesh.apply_translation(-mesh.bounds[0])
+        offset = -mesh.bounds[0]
+        mesh.apply_translation(offset)
+        if parts is not None:
+            self._parts = given_parts(mesh, [(np.asarray(v) + offset, np.asarray(f)) for v, f in parts])
         self.raw = mesh
         """The mesh as read (in cells): what MuJoCo collides and draws."""
         self._name = name
@@ -230,7 +237,10 @@ def _cut(mesh: trimesh.Trimesh, n: int, start: np.ndarray) -> np.ndarray:
     nearest = scipy.sparse.csgraph.dijkstra(graph, directed=False, indices=seeds[0])
     while len(seeds) < n:
         seeds.append(int(nearest.argmax()))
-        nearest = np.minimum(nearest, scipy.sparse.csgraph.dijkstra(graph, directed=False, indices=seeds[-1]))
+        # Only faces nearer the new seed than to every earlier one change: none lies further
+        # from it than the current largest distance, so the search stops there.
+        reach = scipy.sparse.csgraph.dijkstra(graph, directed=False, indices=seeds[-1], limit=float(nearest.max()))
+        nearest = np.minimum(nearest, reach)
     areas = mesh.area_faces
     for _ in range(LLOYD_STEPS + 1):
         _, _, sources = scipy.sparse.csgraph.dijkstra(

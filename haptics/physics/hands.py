@@ -88,6 +88,11 @@ class PhysicsStats:
     lost_contact: int = 0
     faults: int = 0
     physics_steps: int = 0
+    placements: int = 0
+    """Hands put down on the object (every reset of a hand, every try of a placement)."""
+    placements_refused: int = 0
+    """Of those, placements given up: where the palm did not rest (a curved world tries another
+    patch), and dead ends (hands put elsewhere after every action there had been refused)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -188,6 +193,11 @@ class PhysicalHands:
         self._good = np.zeros_like(self.state)
         self.poses: list[Pose | None] = [None] * len(self.models)
         self.contacts = np.zeros((len(self.models), 2), dtype=np.int64)
+        self.since_placed = np.zeros((len(self.models), 2), dtype=np.int64)
+        """Per hand, actions tried and actions allowed since it was last placed."""
+        self.settled = np.zeros((len(self.models), 3))
+        """Per hand, how far the palm settled from its commanded pose when it was last placed:
+        position (cells), orientation (rad) and hinge (rad), as the servos' sensors read them."""
         self._last: list[Outcome | None] = [None] * len(self.models)
         self.stats = PhysicsStats()
         self.traced: int | None = None
@@ -229,6 +239,9 @@ class PhysicalHands:
             "pose_pos": np.stack([p.pos for p in poses]),
             "pose_rot": np.stack([p.rot for p in poses]),
             "pose_hinge": np.array([p.hinge for p in poses], dtype=np.float64),
+            "pose_lift": np.array([p.lift for p in poses], dtype=np.float64),
+            "since_placed": self.since_placed.copy(),
+            "settled": self.settled.copy(),
             "placement_pos": np.asarray(self.placement.pos, dtype=np.float64),
             "placement_rot": np.asarray(self.placement.rot, dtype=np.float64),
             "stats": np.array(dataclasses.astuple(self.stats), dtype=np.int64),
@@ -243,12 +256,14 @@ class PhysicalHands:
         self.state[...] = state
         self._good[...] = snapshot["good"]
         self.contacts[...] = snapshot["contacts"]
+        lifts = snapshot.get("pose_lift", np.zeros(len(self.poses)))  # snapshots before lifts: boxes' 0
+        pose_arrays = (snapshot["pose_pos"], snapshot["pose_rot"], snapshot["pose_hinge"], lifts)
         self.poses = [
-            Pose(pos.copy(), rot.copy(), float(hinge)) if placed else None
-            for placed, pos, rot, hinge in zip(
-                snapshot["placed"], snapshot["pose_pos"], snapshot["pose_rot"], snapshot["pose_hinge"], strict=True
-            )
+            Pose(pos.copy(), rot.copy(), float(hinge), float(lift)) if placed else None
+            for placed, pos, rot, hinge, lift in zip(snapshot["placed"], *pose_arrays, strict=True)
         ]
+        self.since_placed[...] = snapshot.get("since_placed", np.zeros_like(self.since_placed))
+        self.settled[...] = snapshot.get("settled", np.zeros_like(self.settled))
         self.stats = PhysicsStats(*(int(v) for v in snapshot["stats"]))
         # What each hand last felt follows from its state, pose and touch bits (as ``act`` found it).
         self._last = [
@@ -284,6 +299,10 @@ class PhysicalHands:
         n_settle = max(1, round(mc.settle_time / self.config.scene.timestep))
         out = []
         for b, pose in zip(rows, poses, strict=True):
+            if self.since_placed[b, 0] and not self.since_placed[b, 1]:
+                self.stats.placements_refused += 1  # a dead end: nothing it tried there was allowed
+            self.since_placed[b] = 0
+            self.stats.placements += 1
             m = self.models[b]
             d = self._data[id(m)]
             mujoco.mj_resetData(m, d)
@@ -305,11 +324,32 @@ class PhysicalHands:
             mujoco.mj_getState(m, d, self.state[b], STATE)
             self._good[b] = self.state[b]
             self.poses[b] = pose
-            obs = self._observe(b)
+            obs = self._observe(b)  # (mj_forward: the sensors read the settled hand)
+            self.settled[b] = self._settled_error(d, pose)
             self._last[b] = obs
             self.contacts[b] = obs.contacts
             out.append(obs)
         return out
+
+    def _settled_error(self, d: mujoco.MjData, pose: Pose) -> np.ndarray:
+        """Position (cells), orientation and hinge (rad) errors of a held hand against its hold targets."""
+        mc = self.config.motion
+        sensed = d.sensordata[self._pose_index]
+        held = np.array([0.0, 0.0, -mc.press])
+        return np.array(
+            [
+                np.linalg.norm(sensed[0:3] - held) / self.cell,
+                np.linalg.norm(sensed[3:6]),
+                abs(float(d.sensordata[self._hinge_index]) - pose.hinge),
+            ]
+        )
+
+    def resting(self, b: int) -> bool:
+        """Whether hand ``b`` settled, when placed, within the tracking limits of its commanded pose.
+        If not, the first step of every action reads as blocked: nothing can be done from there."""
+        mc = self.config.motion
+        limits = np.array([mc.blocked_position, mc.blocked_rotation, mc.blocked_hinge])
+        return bool((self.settled[b] <= limits).all())
 
     def _hold(self, d: mujoco.MjData, pose: Pose) -> None:
         """Servo targets that hold ``pose``: the anchor on it, the palm pressed on, the finger resting."""
@@ -388,6 +428,7 @@ class PhysicalHands:
         features_of: dict[int, SlipFeatures] = {}
         for i, b in enumerate(rows):
             self.stats.actions += 1
+            self.since_placed[b, 0] += 1
             fault = not (np.isfinite(final[i]).all() and np.isfinite(sensors[i, :n1]).all())
             if warned and not fault:
                 # A warning names no trajectory: re-check this one's state for a reset or a jump.
@@ -429,6 +470,7 @@ class PhysicalHands:
             self._last[b] = obs
             self.contacts[b] = contacts
             self.stats.allowed += 1
+            self.since_placed[b, 1] += 1
             out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=classify(features, self.config.slip))
         if self.traced is not None and active[self.traced]:
             i = int(np.flatnonzero(rows == self.traced)[0])

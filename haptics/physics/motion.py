@@ -62,6 +62,9 @@ class Pose:
     """3x3 rotation, columns = heading, left, normal (integer-valued: quarter turns only)."""
     hinge: float
     """Commanded hinge angle: 0 (straight) or pi/2 (bent)."""
+    lift: float = 0.0
+    """Curved objects: how far (m, along the normal) the palm's contact plane stands above the
+    surface point it is over, where the flat pad rests (``haptics.physics.surface.PadRest``)."""
 
     def quat(self) -> np.ndarray:
         q = np.zeros(4)

@@ -19,6 +19,7 @@ from haptics.objects.box import Box
 from haptics.objects.landmarks import draw_landmarks
 from haptics.objects.parse import parse_object
 from haptics.objects.patches import PatchedMesh
+from haptics.objects.repair import DEFAULT_LEVEL
 from haptics.physics.compile import physics_table
 from haptics.physics.placement import Placement
 from haptics.rules.hands import HANDS
@@ -52,6 +53,10 @@ class WorldSpec:
     """Mesh objects: cells per file unit (None: the mesh's own grid, or metres)."""
     units: str | None = None
     """Mesh objects: the file's units, ``m``, ``cm`` or ``mm``."""
+    repair: str = DEFAULT_LEVEL
+    """Mesh objects: how far a file may be repaired (``haptics.objects.repair.LEVELS``)."""
+    piece: int | None = None
+    """Mesh objects of several separate pieces: which one (1 = the largest)."""
     placement: Placement | None = None
     """Where the object stands in the world (None: at the origin); MuJoCo world only."""
     frame: str = "object"
@@ -97,7 +102,7 @@ class WorldFactory:
         if spec.frame != "object":
             needs_physics(spec.world, "the world frame")
         self.spec = spec
-        self.obj = parse_object(spec.object, spec.scale, spec.units) if obj is None else obj
+        self.obj = parse_object(spec.object, spec.scale, spec.units, spec.repair, spec.piece) if obj is None else obj
         if isinstance(self.obj, PatchedMesh) and spec.world != "mujoco":
             raise BadWorld(
                 f"the {self.obj.name} object is curved: there are no reference rules or tables for it, "

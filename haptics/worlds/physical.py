@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from haptics.interface import Percept, Start
-from haptics.objects.box import Box
+from haptics.objects.box import BadObject, Box
 from haptics.objects.patches import PatchedMesh
 from haptics.physics.hands import Outcome, PhysicalHands, PhysicsConfig, PhysicsStats
 from haptics.physics.placement import Placement
@@ -33,7 +33,13 @@ origin: +-0.5 m) the palm's centre is in, one-hot (60 bits)."""
 STATE_BITS = 3
 """The state part of x(t) before the landmark bits: bent, palm contact, finger contact."""
 PLACE_TRIES = 20
-"""Patches tried at a curved object's reset before giving up on a hand that rests nowhere."""
+"""Patches tried at a curved object's reset before giving up on a hand that rests nowhere; and
+dead ends in a row (placements from which no action was allowed) before giving up on the object."""
+
+
+class NowhereToRest(BadObject):
+    """The hand finds no place on the object where it rests and can act (a user error: another
+    scale may do)."""
 
 
 def world_frame_bits(frame: str) -> int:
@@ -127,6 +133,8 @@ class CurvedWorld(_Physical, HandsWorld):
         world_frame_bits(frame)
         HandsWorld.__init__(self, obj, landmarks, act.ARTICULATED.names, STATE_BITS)
         self._physical(SurfaceHands(obj, [lm.tolist() for lm in self._landmarks], config, placement), frame)
+        self._dead_ends = np.zeros(self.batch_size, dtype=np.int64)
+        """Per hand, placements in a row left without an allowed action."""
 
     def goal(self) -> int:
         return self.obj.goal
@@ -134,22 +142,37 @@ class CurvedWorld(_Physical, HandsWorld):
     def reset(
         self, start: Start, rngs: Sequence[np.random.Generator] | None = None, rows: np.ndarray | None = None
     ) -> None:
+        """Put hands at their start (see ``haptics.interface.World.reset``). A placement is kept
+        only where the palm rests: it touches, it settled within the servos' tracking limits (else
+        every action would read as blocked from its first step) and the pad is not wedged in a
+        crevice (``SurfaceHands.rests``); otherwise another random patch is tried (counted in
+        ``stats.placements_refused``). A hand reset after every action it tried was refused (a
+        dead end: the learner puts it elsewhere) is counted there too."""
         which = np.arange(self.batch_size) if rows is None else np.flatnonzero(rows)
         if start == "random" and (rngs is None or len(rngs) != self.batch_size):
             raise ValueError("a random reset needs one generator per hand")
         obj, hands = self.obj, self.hands
         for b in which.tolist():
+            tried, allowed = hands.since_placed[b]
+            self._dead_ends[b] = self._dead_ends[b] + 1 if tried and not allowed else 0
+            if self._dead_ends[b] >= PLACE_TRIES:
+                raise NowhereToRest(
+                    f"the {obj.name} object: the hand was allowed no action at {PLACE_TRIES} placements in a row; "
+                    "try another --scale"
+                )
             for attempt in range(PLACE_TRIES):
                 if start == "rl" and attempt == 0:
                     patch, angle = obj.start, 0.0
                 else:
                     rng = rngs[b] if rngs is not None else np.random.default_rng(attempt)
                     patch, angle = int(rng.integers(obj.n_locations)), float(rng.uniform(0, 2 * np.pi))
-                (placed,) = hands.place_poses([hands.pose_at(obj.centres[patch] * hands.cell, angle)], [b])
-                if placed.contacts[0]:
+                pose = hands.pose_at(obj.centres[patch] * hands.cell, angle)
+                (placed,) = hands.place_poses([pose], [b])
+                if placed.contacts[0] and hands.rests(pose) and hands.resting(b):
                     break
+                hands.stats.placements_refused += 1
             else:
-                raise RuntimeError(f"the palm rests on none of {PLACE_TRIES} patches of the {obj.name} object")
+                raise NowhereToRest(f"the {obj.name} object: the palm rests on none of {PLACE_TRIES} patches tried")
             self._location[b] = placed.location if placed.location is not None else patch
 
 

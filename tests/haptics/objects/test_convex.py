@@ -3,6 +3,7 @@
 import warnings
 
 import numpy as np
+import pytest
 import trimesh
 
 from haptics.objects.convex import convex_parts
@@ -28,3 +29,15 @@ def test_a_concave_mesh_is_decomposed_checked_and_cached(tmp_path):
     assert not redone.cached and any("unreadable cached decomposition" in str(w.message) for w in caught)
     sphere = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
     assert convex_parts(sphere, cache=tmp_path).convex
+
+
+def test_coacd_runs_apart_so_a_crash_or_a_hang_is_an_error_not_the_end_of_the_run(monkeypatch):
+    from haptics.objects import convex
+
+    torus = trimesh.creation.torus(major_radius=2.0, minor_radius=0.6)
+    v, f = np.asarray(torus.vertices), np.asarray(torus.faces)
+    with pytest.raises(convex.DecompositionFailed, match="stopped its process"):
+        convex._isolated(v, f, {"no_such_setting": 1})  # the child dies before it answers
+    monkeypatch.setattr(convex, "COACD_SECONDS", 0.01)
+    with pytest.raises(convex.DecompositionFailed, match="took more than"):
+        convex._isolated(v, f, {"threshold": 0.02})

@@ -3,7 +3,6 @@ validation, ``mesh-info``, and the physics hand on a polycube agreeing with its 
 
 import itertools
 import json
-import warnings
 
 import numpy as np
 import pytest
@@ -128,27 +127,12 @@ def broken(tmp_path, kind):
         v[0, 0] = np.nan
         trimesh.Trimesh(v, box.faces, process=False).export(path)
         return path, "NaN"
-    if kind == "degenerate":
-        v = np.vstack([box.vertices, box.vertices[:1]])
-        f = np.vstack([box.faces, [[0, 1, 8]]])  # vertex 8 sits on vertex 0: a zero-area face
-        trimesh.Trimesh(v, f, process=False).export(path)
-        return path, "degenerate"
-    if kind == "open":
-        side = np.abs(box.face_normals[:, 0]) + np.abs(box.face_normals[:, 1]) > 0.5
-        two_sides = side & ((box.face_normals[:, 0] > 0.5) | (box.face_normals[:, 1] > 0.5))
-        trimesh.Trimesh(box.vertices, box.faces[~two_sides], process=False).export(path)  # an L-shaped gap
-        return path, "not watertight"
-    if kind == "winding":
-        f = box.faces.copy()
-        f[0] = f[0][::-1]
-        trimesh.Trimesh(box.vertices, f, process=False).export(path)
-        return path, "winding"
     if kind == "pieces":
         a = trimesh.creation.icosphere(subdivisions=2, radius=0.05)
         b = a.copy()
         b.apply_translation((0.2, 0.0, 0.0))
         trimesh.util.concatenate([a, b]).export(path)
-        return path, "more than one piece"
+        return path, "2 separate objects"
     if kind == "small_sphere":
         trimesh.creation.icosphere(subdivisions=2, radius=0.01).export(path)
         return path, "too small"
@@ -161,7 +145,8 @@ def broken(tmp_path, kind):
     raise AssertionError(kind)
 
 
-KINDS = ["empty", "nan", "degenerate", "open", "winding", "pieces", "small", "small_sphere", "garbage"]
+KINDS = ["empty", "nan", "pieces", "small", "small_sphere", "garbage"]
+"""What no repair can mend (the defects repair mends are in test_repair.py)."""
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -172,27 +157,6 @@ def test_broken_meshes_give_one_clear_error_naming_the_file(tmp_path, kind, hapt
     assert str(path) in str(err.value)
     r = haptics("graph", "--object", path, *(["--units", "m"] if kind.startswith("small") else []))
     assert r.code == 2 and r.out == "" and needle in r.err and len(r.err.strip().splitlines()) == 1
-
-
-def test_a_mesh_with_a_hole_trimesh_can_fill_is_repaired_with_a_warning(tmp_path):
-    box = trimesh.creation.box(extents=(0.1, 0.1, 0.1))
-    path = tmp_path / "holed.stl"
-    trimesh.Trimesh(box.vertices, box.faces[1:], process=False).export(path)  # one triangle missing
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        obj = load_object(path)
-    assert obj.size == (2, 2, 2)
-    assert any("holes were filled" in str(w.message) for w in caught)
-
-
-def test_too_many_faces_are_refused_with_the_count(tmp_path, monkeypatch):
-    from haptics.objects import mesh as mesh_module
-
-    monkeypatch.setattr(mesh_module, "MAX_FACES", 10)
-    path = tmp_path / "b.stl"
-    trimesh.creation.box(extents=(0.1, 0.1, 0.1)).export(path)
-    with pytest.raises(BadMesh, match="12 faces, more than the 10 allowed"):
-        load_object(path)
 
 
 def test_mesh_info_says_what_will_be_done(tmp_path, capsys):

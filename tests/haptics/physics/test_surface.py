@@ -42,14 +42,20 @@ def test_the_hand_walks_a_sphere_feeling_each_move_and_cannot_bend(sphere):
 
 
 def test_the_location_is_the_patch_under_the_palm(sphere):
+    """The patch the palm touches: the one under its centre, or (about one move in ten) a
+    neighbour, since the flat pad touches the faceted sphere at a vertex of its hull, up to half
+    an edge from the centre."""
     hands = _hands(sphere, 1)
     cell = hands.cell
     hands.place_poses([hands.pose_at(sphere.centres[7] * cell, 0.3)], [0])
+    under = 0
     for a in [act.FORWARD, act.LEFT, act.FORWARD, act.ROTATE_CW, act.FORWARD, act.BACK]:
         (out,) = hands.act(np.array([a]))
         assert out.allowed
-        site = hands.poses[0].pos / cell
-        assert out.location == sphere.patch_at(site)  # the patch below the palm's centre
+        site = sphere.patch_at(hands.poses[0].pos / cell)  # the patch below the palm's centre
+        assert out.location == site or out.location in sphere.neighbours(site)
+        under += out.location == site
+    assert under >= 3
 
 
 def test_at_a_cylinder_rim_the_finger_bends_over_the_edge(cylinder):

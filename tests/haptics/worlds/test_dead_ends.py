@@ -1,0 +1,171 @@
+"""Dead ends: a hand placed where no action is allowed is placed elsewhere, and it is counted.
+
+A fake world (a ring of locations, every action allowed except at trap placements) shows what
+an exploration does at a dead end; the physical worlds show what they count and refuse."""
+
+import numpy as np
+import pytest
+
+from haptics.interface import NoActionAllowed, Percept, Surface
+from haptics.physics.surface import SurfaceHands
+from haptics.rules import actions as act
+from haptics.worlds import CurvedWorld
+from haptics.worlds.physical import PLACE_TRIES, NowhereToRest
+from learning.explore import MAX_PLACEMENTS, ExploreConfig, explore
+from learning.learners import MSOMConfig
+
+P = 6  # locations on the ring
+
+
+class RingWorld:
+    """Hands on a ring of ``P`` locations; action 0 steps on, 1 steps back, 2 stays. A placement
+    listed in ``traps`` (by hand: the indices of its placements, 0 the first) refuses everything."""
+
+    action_names = ("on", "back", "stay")
+    input_size = 3 + P
+
+    def __init__(self, batch: int, traps: dict[int, set[int]]):
+        self.batch_size = batch
+        self.traps = traps
+        self.placed = np.zeros(batch, dtype=np.int64)  # placements so far, per hand
+        self.trapped = np.zeros(batch, bool)
+        self.location = np.zeros(batch, dtype=np.int64)
+        self.resets: list[np.ndarray] = []  # the rows of every reset
+        ring = np.arange(P)
+        d = np.abs(ring[:, None] - ring[None])
+        self.surface = Surface(tuple(f"l{i}" for i in ring), np.minimum(d, P - d).astype(float), [ring] * batch)
+
+    def reset(self, start, rngs=None, rows=None):
+        rows = np.ones(self.batch_size, bool) if rows is None else np.asarray(rows, bool)
+        self.resets.append(rows.copy())
+        for b in np.flatnonzero(rows):
+            self.location[b] = rngs[b].integers(P)
+            self.trapped[b] = int(self.placed[b]) in self.traps.get(int(b), set())
+            self.placed[b] += 1
+
+    def step(self, actions, active=None):
+        active = np.ones(self.batch_size, bool) if active is None else active
+        allowed = active & ~self.trapped
+        x = np.zeros((self.batch_size, self.input_size))
+        for b in np.flatnonzero(allowed):
+            self.location[b] = (self.location[b] + (1, -1, 0)[actions[b]]) % P
+            x[b, actions[b]] = 1.0
+            x[b, 3 + self.location[b]] = 1.0
+        return Percept(allowed=allowed, x=x)
+
+    def locations(self):
+        return self.location.copy()
+
+    def goal(self):
+        return 0
+
+
+CONFIG = ExploreConfig(steps=40, window=20, heldout_steps=10, learner=MSOMConfig(side=3))
+
+
+def test_a_hand_at_a_dead_end_is_placed_elsewhere_and_the_run_goes_on():
+    worlds = []
+
+    def make(rngs):
+        worlds.append(RingWorld(len(rngs), {0: {0}}))  # hand 0's first placement is a trap
+        return worlds[-1]
+
+    result = explore(make, [3, 4], CONFIG)
+    world = worlds[0]
+    # the run's start, then hand 0 alone once it had tried all three actions, then the held-out start
+    assert [r.tolist() for r in world.resets] == [[True, True], [True, False], [True, True]]
+    assert result.online_trace.tries[0, 0] == 3 + 1  # three refused at the trap, one allowed after
+    assert (result.online_trace.tries[1] == 1).all() and (result.online_trace.tries[0, 1:] == 1).all()
+    # hand 1 is untouched by hand 0's dead end: the same run as in a world without traps
+    clean = explore(lambda rngs: RingWorld(len(rngs), {}), [3, 4], CONFIG)
+    np.testing.assert_array_equal(result.online_trace.location[1], clean.online_trace.location[1])
+    # and the run is a function of its seeds
+    again = explore(make, [3, 4], CONFIG)
+    np.testing.assert_array_equal(result.online_trace.location, again.online_trace.location)
+
+
+def test_a_world_that_allows_nothing_anywhere_ends_the_run_with_a_bounded_error():
+    everywhere = {0: set(range(10 * MAX_PLACEMENTS))}
+    with pytest.raises(NoActionAllowed, match=f"placed {MAX_PLACEMENTS} times"):
+        explore(lambda rngs: RingWorld(len(rngs), everywhere), [0], CONFIG)
+
+
+@pytest.mark.mujoco
+def test_the_physical_hands_count_a_placement_left_with_nothing_allowed(sphere):
+    """On a sphere of radius 2 cells every bending is blocked: a hand that tried only those and
+    is put down again left a dead end; one that moved did not."""
+    hands = SurfaceHands(sphere, [[], []])
+    cell = hands.cell
+    poses = [hands.pose_at(sphere.centres[p] * cell, 0.0) for p in (3, 30)]
+    hands.place_poses(poses, [0, 1])
+    assert hands.stats.placements == 2 and hands.stats.placements_refused == 0
+    assert all(hands.resting(b) for b in (0, 1)) and all(hands.rests(p) for p in poses)
+    for a in (act.BEND_FINGER, act.BEND_PALM):
+        out = hands.act(np.array([a, act.FORWARD if a == act.BEND_FINGER else act.ROTATE_CW]))
+        assert not out[0].allowed and out[1].allowed
+    assert hands.since_placed.tolist() == [[2, 0], [2, 2]]
+    hands.place_poses(poses, [0, 1])
+    assert hands.stats.placements == 4 and hands.stats.placements_refused == 1
+    assert hands.since_placed.tolist() == [[0, 0], [0, 0]]
+
+
+@pytest.mark.mujoco
+def test_a_curved_world_gives_up_on_a_hand_after_dead_ends_in_a_row(sphere):
+    world = CurvedWorld(sphere, [np.zeros(0, dtype=np.int64)])
+    rngs = [np.random.default_rng(0)]
+    world.reset("random", rngs)
+    for _ in range(PLACE_TRIES - 1):  # each placement left after a refused bend: a dead end
+        assert not world.step(np.array([act.BEND_FINGER])).allowed[0]
+        world.reset("random", rngs)
+    assert world.stats.placements_refused == PLACE_TRIES - 1
+    world.step(np.array([act.BEND_FINGER]))
+    with pytest.raises(NowhereToRest, match="no action at 20 placements in a row"):
+        world.reset("random", rngs)
+
+
+def v_block(width: float = 0.6, depth: float = 1.0):
+    """A 4 x 3 x 2 cell block with a V-groove along y in its top, ``width`` cells wide at the top
+    (narrower than the 0.9-cell palm) and ``depth`` deep; and its two convex halves."""
+    import trimesh
+
+    top = 2.0
+    profile = [(0, 0), (4, 0), (4, top), (2 + width / 2, top), (2, top - depth), (2 - width / 2, top), (0, top)]
+    halves = [[(0, 0), (2, 0), (2, top - depth), (2 - width / 2, top), (0, top)]]
+    halves.append([(2, 0), (4, 0), (4, top), (2 + width / 2, top), (2, top - depth)])
+
+    def prism(polygon, caps):
+        n = len(polygon)
+        v = np.array([(x, y, z) for y in (0.0, 3.0) for x, z in polygon], dtype=np.float64)
+        f = [c[::-1] for c in caps] + [tuple(i + n for i in c) for c in caps]
+        f += [t for i in range(n) for t in ((i, (i + 1) % n, (i + 1) % n + n), (i, (i + 1) % n + n, i + n))]
+        mesh = trimesh.Trimesh(v, np.array(f), process=True)
+        trimesh.repair.fix_normals(mesh)
+        return mesh
+
+    mesh = prism(profile, [(0, 1, 4), (1, 2, 3), (1, 3, 4), (0, 4, 5), (0, 5, 6)])
+    parts = [prism(h, [(0, i, i + 1) for i in range(1, len(h) - 1)]) for h in halves]
+    return mesh, [(p.vertices, p.faces) for p in parts]
+
+
+@pytest.mark.mujoco
+def test_a_curved_world_refuses_placements_in_a_groove_narrower_than_the_palm():
+    from haptics.objects.patches import PatchedMesh
+
+    mesh, parts = v_block()
+    obj = PatchedMesh(mesh, "v-block", parts=parts)
+    world = CurvedWorld(obj, [np.zeros(0, dtype=np.int64)])
+    hands = world.hands
+    # Patches whose middle lies on a wall, in its lower part (at most 0.42 cells wide there: the palm
+    # lying on one wall meets the other), away from the block's ends.
+    x, y, z = obj.centres.T
+    on_wall = np.abs(np.abs(x - 2) - 0.3 * (z - 1)) < 0.01
+    in_groove = np.flatnonzero(on_wall & (z > 1.1) & (z < 1.7) & (y > 0.3) & (y < 2.7)).tolist()
+    assert len(in_groove) >= 2
+    for p in in_groove:  # the palm cannot lie on a wall: the other wall rises through it
+        assert not any(hands.rests(hands.pose_at(obj.centres[p] * hands.cell, angle)) for angle in (0.0, 1.5, 3.0))
+    rngs = [np.random.default_rng(1)]
+    for _ in range(30):
+        world.reset("random", rngs)
+        assert world.locations()[0] not in in_groove and hands.contacts[0, 0] == 1 and hands.resting(0)
+    s = world.stats
+    assert s.placements_refused > 0 and s.placements == 30 + s.placements_refused
