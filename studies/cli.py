@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from haptics.files import BadOutputPath, atomic_write, check_directory, check_writable
+from haptics.interface import NoActionAllowed
 from haptics.objects import BadObject, parse_object
 from haptics.objects.repair import DEFAULT_LEVEL as DEFAULT_REPAIR
 from haptics.objects.repair import LEVELS as REPAIR_LEVELS
@@ -64,6 +65,7 @@ USER_ERRORS = (
     BadConfig,
     BadReachConfig,
     BadSweep,
+    NoActionAllowed,
 )
 """What a user's input can cause: reported in one line, exit code 2, never a traceback."""
 THREADS_ENV = "HAPTICS_THREADS"
