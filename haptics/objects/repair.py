@@ -217,17 +217,18 @@ class _Reference:
     def __init__(self, mesh: trimesh.Trimesh, cells_per_unit: float):
         self.mesh = mesh
         self.scale = cells_per_unit
-        area = float(mesh.area) * cells_per_unit**2
-        n = int(np.clip(area * 4000, 20_000, 400_000))  # about 0.016 cells apart
-        points, _ = trimesh.sample.sample_surface(mesh, n, seed=0)
-        self.points = np.concatenate([points, mesh.vertices])
-        self.tree = cKDTree(self.points)
+        self._tree: cKDTree | None = None  # built at the first measurement: a clean file needs none
 
     def deviation(self, result: trimesh.Trimesh) -> float:
         """Largest distance, in cells, from ``result``'s surface to the file's."""
+        if self._tree is None:
+            area = float(self.mesh.area) * self.scale**2
+            n = int(np.clip(area * 4000, 20_000, 400_000))  # about 0.016 cells apart
+            samples, _ = trimesh.sample.sample_surface(self.mesh, n, seed=0)
+            self._tree = cKDTree(np.concatenate([samples, self.mesh.vertices]))
         points, _ = trimesh.sample.sample_surface(result, SAMPLES, seed=1)
         points = np.concatenate([points, result.vertices])
-        far, _ = self.tree.query(points)
+        far, _ = self._tree.query(points)
         worst = np.argsort(far)[-64:]  # the sampled distances overestimate: refine the worst exactly
         _, exact, _ = trimesh.proximity.closest_point(self.mesh, points[worst])
         return float(exact.max() * self.scale)
@@ -345,7 +346,9 @@ def _union(solids: list[trimesh.Trimesh], reference: _Reference, steps: list[Ste
     joined = manifold3d.Manifold.batch_boolean(parts, manifold3d.OpType.Add)
     out = [m for m in (_from_manifold(m) for m in joined.decompose()) if len(m.faces)]
     how = ""
-    if len(out) > 1 or not all(_closed(m) for m in out):
+    if len(out) > 1 or not all(
+        m.is_watertight and m.is_winding_consistent for m in out
+    ):  # welded: touching along an edge is open
         # Pieces made to touch (a teddy's or a duck's convex parts) leave gaps of a fraction of a
         # millimetre: pieces within TOUCH_GAP of each other are one object.
         grown = [_to_manifold(_inflated(s, TOUCH_GAP / reference.scale)) for s in solids]
@@ -360,12 +363,6 @@ def _union(solids: list[trimesh.Trimesh], reference: _Reference, steps: list[Ste
         steps.append(Step("union parts", f"{len(solids)} closed pieces joined into {len(out)}{how}", d, change))
         return out
     return solids
-
-
-def _closed(mesh: trimesh.Trimesh) -> bool:
-    """Closed once coincident vertices are welded (pieces that touch along an edge are not)."""
-    welded = trimesh.Trimesh(mesh.vertices, mesh.faces, process=True)
-    return bool(welded.is_watertight and welded.is_winding_consistent)
 
 
 def _inflated(mesh: trimesh.Trimesh, distance: float) -> trimesh.Trimesh:
