@@ -1,9 +1,12 @@
-"""Benchmark: physical actions per second on one core, against the physics-only bound.
+"""Benchmark: physical actions per second, on one core against the physics-only bound, and
+on every core against one.
 
 The bound is measured in the same run: the physics steps the world actually took per action,
 times the time of one raw ``mj_step`` on the same scene (the hand resting on the cube). The
-ratio says how much of the time is physics, not Python. Usage:
-    python scripts/bench_physics.py [--actions N] [--batch 1 30] [--object cube]
+ratio says how much of the time is physics, not Python. Then the same batch of hands is run
+with one thread and with one per core (``--threads``), and the two runs' final physics states
+are compared bit for bit. Usage:
+    python scripts/bench_physics.py [--actions N] [--batch 1 32] [--threads N] [--object cube]
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 from haptics.objects import parse_object
 from haptics.physics import PhysicalHands
+from haptics.physics.hands import cores
 from haptics.rules import ArticulatedRules
 
 
@@ -36,16 +40,39 @@ def raw_step_seconds(hands: PhysicalHands, steps: int = 20_000) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--actions", type=int, default=9000, help="actions in all, per configuration")
-    parser.add_argument("--batch", type=int, nargs="+", default=[1, 30], help="hands stepped together")
+    parser.add_argument("--batch", type=int, nargs="+", default=[1, 32], help="hands stepped together")
+    parser.add_argument("--threads", type=int, default=cores(), help="threads of the parallel run (default: cores)")
     parser.add_argument("--object", default="cube")
     args = parser.parse_args()
+    obj = parse_object(args.object)
     for batch in args.batch:
-        bench(parse_object(args.object), batch, max(1, args.actions // batch))
+        bench(obj, batch, max(1, args.actions // batch))
+    batch = max(args.batch)
+    actions = max(1, args.actions // batch)
+    print(f"physics {obj.name}, {batch} hands x {actions} actions: 1 thread against {args.threads}")
+    one_rate, one_state = run(obj, batch, actions, threads=1)
+    many_rate, many_state = run(obj, batch, actions, threads=args.threads)
+    print(f"  1 thread             {one_rate:8.0f} actions/s")
+    print(f"  {args.threads} threads            {many_rate:8.0f} actions/s")
+    print(f"  ratio {args.threads} threads / 1: {many_rate / one_rate:.2f}")
+    print(f"  final physics states equal to the bit: {np.array_equal(one_state, many_state)}")
+
+
+def run(obj, batch: int, actions: int, threads: int) -> tuple[float, np.ndarray]:
+    """Actions per second of ``batch`` hands taking ``actions`` random actions each, and their final states."""
+    rules = ArticulatedRules(obj)
+    hands = PhysicalHands(obj, [()] * batch, threads=threads)
+    hands.place([rules.start()] * batch)
+    rng = np.random.default_rng(0)
+    start = time.perf_counter()
+    for _ in range(actions):
+        hands.act(rng.integers(10, size=batch))
+    return actions * batch / (time.perf_counter() - start), hands.state.copy()
 
 
 def bench(obj, batch: int, actions: int) -> None:
     rules = ArticulatedRules(obj)
-    hands = PhysicalHands(obj, [()] * batch)
+    hands = PhysicalHands(obj, [()] * batch, threads=1)
     hands.place([rules.start()] * batch)
     rng = np.random.default_rng(0)
     steps0 = hands.stats.physics_steps

@@ -11,6 +11,7 @@ contacts; the ground-truth square comes from the contact points and goes to obse
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Sequence
 
 import mujoco
@@ -49,6 +50,14 @@ class PhysicsConfig:
     slip: SlipConfig = dataclasses.field(default_factory=SlipConfig)
     early_check: float = 0.06
     """Time into a move, in seconds, at which blocked hands stop (the rest run on)."""
+
+
+def cores() -> int:
+    """The cores this process may run on (its CPU affinity, not the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
 
 
 class HandTooLarge(ValueError):
@@ -123,7 +132,12 @@ def _slices(model: mujoco.MjModel) -> dict[str, slice]:
 
 
 class PhysicalHands:
-    """A batch of hands; hand ``b`` explores a copy of ``obj`` with landmark squares ``landmarks[b]``."""
+    """A batch of hands; hand ``b`` explores a copy of ``obj`` with landmark squares ``landmarks[b]``.
+
+    ``threads`` (default: every core the process is given) step the batch's hands in parallel.
+    Each motion starts from its hand's own state with a cold solver (no warm start left over
+    from another hand's motion), so a hand's outcomes depend on nothing but its own history, and
+    are the same to the bit for any number of threads and any batch it is in."""
 
     def __init__(
         self,
@@ -131,6 +145,7 @@ class PhysicalHands:
         landmarks: Sequence[Sequence[int]],
         config: PhysicsConfig | None = None,
         placement: Placement | None = None,
+        threads: int | None = None,
     ):
         self.obj = obj
         self.config = config = config or PhysicsConfig()
@@ -142,7 +157,10 @@ class PhysicalHands:
         self.models = [cache[lm] for lm in self.landmarks]
         m = self.models[0]
         self._data = {id(mm): mujoco.MjData(mm) for mm in cache.values()}
-        self._rollout_data = mujoco.MjData(m)
+        self.threads = max(1, min(cores() if threads is None else int(threads), len(self.models)))
+        """Threads stepping the batch (at most one per hand)."""
+        self._rollout_data = [mujoco.MjData(m) for _ in range(self.threads)]
+        self._pool = mujoco.rollout.Rollout(nthread=self.threads) if self.threads > 1 else None
         self._s = _slices(m)
         self._pose_index = np.array([self._s[f"pose_{k}"].start for k in ("x", "y", "z", "rx", "ry", "rz")])
         self._hinge_index = self._s["bend"].start
@@ -380,10 +398,13 @@ class PhysicalHands:
         return ctrl, self._targets[actions], ends
 
     def _rollout(self, rows: np.ndarray, start: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
-        d = self._rollout_data
-        before = [d.warning[w].number for w in WATCHED_WARNINGS]
-        states, sensors = mujoco.rollout.rollout([self.models[b] for b in rows], d, start, ctrl, control_spec=CONTROL)
-        warned = [d.warning[w].number for w in WATCHED_WARNINGS] != before
+        datas = self._rollout_data
+        before = [[d.warning[w].number for w in WATCHED_WARNINGS] for d in datas]
+        cold = np.zeros((len(rows), self.models[0].nv))  # no warm start from another hand's motion
+        run = self._pool.rollout if self._pool is not None else mujoco.rollout.rollout
+        models = [self.models[b] for b in rows]
+        states, sensors = run(models, datas, start, ctrl, control_spec=CONTROL, initial_warmstart=cold, chunk_size=1)
+        warned = [[d.warning[w].number for w in WATCHED_WARNINGS] for d in datas] != before
         self.stats.physics_steps += len(rows) * ctrl.shape[1]
         return states, sensors, warned
 

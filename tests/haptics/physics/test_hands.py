@@ -10,6 +10,7 @@ from haptics.physics.check import check_pairs, check_walk
 from haptics.physics.scene import HAND_XML, BadScene, SceneConfig, build_model
 from haptics.rules import ArticulatedRules
 from haptics.rules import actions as act
+from haptics.rules.table import compile_rules
 
 pytestmark = pytest.mark.mujoco
 
@@ -44,7 +45,7 @@ def test_every_scene_compiles_and_a_walk_raises_no_warning(spec, landmarks):
     rng = np.random.default_rng(0)
     for _ in range(150):
         hands.act(rng.integers(10, size=1))
-    assert warnings(hands._rollout_data) == {}
+    assert all(warnings(d) == {} for d in hands._rollout_data)
     assert hands.stats.faults == 0
     m = build_model(box, landmarks, SceneConfig())
     assert m.ngeom == 1 + 2 + len(landmarks)  # object, two pads, patches
@@ -121,3 +122,25 @@ def test_cells_smaller_than_the_hand_are_refused():
 def test_bad_landmarks_in_a_scene():
     with pytest.raises(BadScene, match="distinct"):
         build_model(CUBE, [3, 3], SceneConfig())
+
+
+def _walk(hands: PhysicalHands, states, actions: np.ndarray) -> tuple[np.ndarray, list]:
+    hands.place(states)
+    felt = []
+    for a in actions:
+        felt.append([(o.allowed, o.reason, o.slip, o.contacts, o.location) for o in hands.act(a)])
+    return hands.state.copy(), felt
+
+
+def test_threads_and_batch_mates_change_no_bit_of_a_hands_physics():
+    """Each motion starts cold from its own hand's state: two threads give the one thread's
+    states to the bit, and a hand alone moves exactly as it does beside three others."""
+    table = compile_rules(ArticulatedRules(CUBE))
+    rng = np.random.default_rng(3)
+    states = [table.states[int(s)] for s in rng.integers(table.n_states, size=4)]
+    actions = rng.integers(10, size=(25, 4))
+    one, felt_one = _walk(PhysicalHands(CUBE, [()] * 4, threads=1), states, actions)
+    two, felt_two = _walk(PhysicalHands(CUBE, [()] * 4, threads=2), states, actions)
+    assert np.array_equal(one, two) and felt_one == felt_two
+    alone, felt_alone = _walk(PhysicalHands(CUBE, [()], threads=1), states[2:3], actions[:, 2:3])
+    assert np.array_equal(alone[0], one[2]) and [f[0] for f in felt_alone] == [f[2] for f in felt_one]
