@@ -59,11 +59,16 @@
   <sensor>
     <touch name="palm_touch" site="palm_touch"/>
     <touch name="finger_touch" site="finger_touch"/>
+    <!-- The palm's tactile skin: its four strongest contacts, each with its force (normal first),
+         point and normal. The surface controller steers by these (haptics/physics/surface.py). -->
+    <contact name="palm_contact" geom1="palm" num="4" reduce="maxforce" data="found force pos normal"/>
     <velocimeter name="palm_vel" site="palm"/>
     <gyro name="palm_gyro" site="palm"/>
     <velocimeter name="finger_vel" site="finger"/>
     <gyro name="finger_gyro" site="finger"/>
     <jointpos name="bend" joint="bend"/>
+    <framepos name="palm_pos" objtype="site" objname="palm"/>
+    <framequat name="palm_quat" objtype="site" objname="palm"/>
     <actuatorpos name="pose_x" actuator="x"/>
     <actuatorpos name="pose_y" actuator="y"/>
     <actuatorpos name="pose_z" actuator="z"/>

@@ -164,6 +164,7 @@ class PhysicalHands:
         self._s = _slices(m)
         self._pose_index = np.array([self._s[f"pose_{k}"].start for k in ("x", "y", "z", "rx", "ry", "rz")])
         self._hinge_index = self._s["bend"].start
+        self._touch_index = np.array([self._s["palm_touch"].start, self._s["finger_touch"].start])
         self.cell = config.scene.cell
         self.pad_half = float(m.geom(HAND_PREFIX + "palm").size[2])
         pad_edge = 2 * float(m.geom(HAND_PREFIX + "palm").size[0])
@@ -213,6 +214,9 @@ class PhysicalHands:
         self.contacts = np.zeros((len(self.models), 2), dtype=np.int64)
         self.since_placed = np.zeros((len(self.models), 2), dtype=np.int64)
         """Per hand, actions tried and actions allowed since it was last placed."""
+        self.touch_placed = np.zeros((len(self.models), 2))
+        """Per hand, the mean touch force (N) of its palm and finger over the last ``read_time`` of
+        its settle when it was last placed (what its touch bits were read from)."""
         self.settled = np.zeros((len(self.models), 3))
         """Per hand, how far the palm settled from its commanded pose when it was last placed:
         position (cells), orientation (rad) and hinge (rad), as the servos' sensors read them."""
@@ -224,6 +228,9 @@ class PhysicalHands:
         """Physics steps between the states a ``Frame`` keeps."""
         self.frames: list[Frame] = []
         """The traced hand's motions since an observer last emptied the list."""
+        self.readings: tuple[np.ndarray, np.ndarray] | None = None
+        """For observers: the hands of the last ``act`` and their sensor readings per physics step
+        ``[k, n_steps, nsensordata]`` (NaN after a blocked hand stopped)."""
         self._scratch: dict[int, mujoco.MjData] = {}
         self.placement = Placement()
         """Where the object stands; the hands' poses are kept in the object's frame."""
@@ -314,14 +321,17 @@ class PhysicalHands:
     ) -> list[Outcome]:
         """Put hands ``rows`` at commanded ``poses``, pressed on, and let them settle."""
         mc = self.config.motion
-        n_settle = max(1, round(mc.settle_time / self.config.scene.timestep))
+        n_read = self._n_read
+        n_settle = max(n_read + 1, round(mc.settle_time / self.config.scene.timestep))
         out = []
         for b, pose in zip(rows, poses, strict=True):
             if self.since_placed[b, 0] and not self.since_placed[b, 1]:
                 self.stats.placements_refused += 1  # a dead end: nothing it tried there was allowed
             self.since_placed[b] = 0
             self.stats.placements += 1
-            m = self.models[b]
+            m, press = self._settling(b)
+            if id(m) not in self._data:
+                self._data[id(m)] = mujoco.MjData(m)
             d = self._data[id(m)]
             mujoco.mj_resetData(m, d)
             seen = self.placement.to_world(pose)
@@ -336,24 +346,33 @@ class PhysicalHands:
             d.qpos[self._root : self._root + 3] = pos
             d.qpos[self._root + 3 : self._root + 7] = quat
             d.qpos[self._bend] = hinge
-            self._hold(d, pose)
-            mujoco.mj_step(m, d, nstep=n_settle)
+            self._hold(d, pose, press)
+            mujoco.mj_step(m, d, nstep=n_settle - n_read)
+            touch = np.zeros(2)  # read as after an action: the mean over the settle's last read_time
+            for _ in range(n_read):
+                mujoco.mj_step(m, d)
+                touch += d.sensordata[self._touch_index]
+            touch /= n_read
+            self.touch_placed[b] = touch
             self.stats.physics_steps += n_settle
             mujoco.mj_getState(m, d, self.state[b], STATE)
             self._good[b] = self.state[b]
-            self.poses[b] = pose
-            obs = self._observe(b)  # (mj_forward: the sensors read the settled hand)
-            self.settled[b] = self._settled_error(d, pose)
+            self.settled[b] = self._settled_error(d, pose, press)
+            self.poses[b] = self._pose_after(b, pose, None)
+            obs = self._observe(b, contacts=(int(touch[0] > mc.touch_threshold), int(touch[1] > mc.touch_threshold)))
             self._last[b] = obs
             self.contacts[b] = obs.contacts
             out.append(obs)
         return out
 
-    def _settled_error(self, d: mujoco.MjData, pose: Pose) -> np.ndarray:
+    def _settling(self, b: int) -> tuple[mujoco.MjModel, float]:
+        """The model a hand put down settles in, and how deep (m) its palm servo presses."""
+        return self.models[b], self.config.motion.press
+
+    def _settled_error(self, d: mujoco.MjData, pose: Pose, press: float) -> np.ndarray:
         """Position (cells), orientation and hinge (rad) errors of a held hand against its hold targets."""
-        mc = self.config.motion
         sensed = d.sensordata[self._pose_index]
-        held = np.array([0.0, 0.0, -mc.press])
+        held = np.array([0.0, 0.0, -press])
         return np.array(
             [
                 np.linalg.norm(sensed[0:3] - held) / self.cell,
@@ -369,13 +388,14 @@ class PhysicalHands:
         limits = np.array([mc.blocked_position, mc.blocked_rotation, mc.blocked_hinge])
         return bool((self.settled[b] <= limits).all())
 
-    def _hold(self, d: mujoco.MjData, pose: Pose) -> None:
-        """Servo targets that hold ``pose``: the anchor on it, the palm pressed on, the finger resting."""
+    def _hold(self, d: mujoco.MjData, pose: Pose, press: float | None = None) -> None:
+        """Servo targets that hold ``pose``: the anchor on it, the palm pressed on (``press``, m;
+        default the stiff servo's), the finger resting."""
         mc = self.config.motion
         seen = self.placement.to_world(pose)
         d.mocap_pos[0], d.mocap_quat[0] = seen.pos, seen.quat()
         d.ctrl[:] = 0.0
-        d.ctrl[2] = -mc.press
+        d.ctrl[2] = -(mc.press if press is None else press)
         d.ctrl[6] = pose.hinge + mc.finger_bias
 
     # -- acting ------------------------------------------------------------------------------
@@ -397,19 +417,28 @@ class PhysicalHands:
             ends.append(compose(pose, self._traj[a]))
         return ctrl, self._targets[actions], ends
 
-    def _rollout(self, rows: np.ndarray, start: np.ndarray, ctrl: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    def _models(self, rows: np.ndarray, acts: np.ndarray, step: int) -> list[mujoco.MjModel]:
+        """The model each hand's motion runs in from physics step ``step`` on (a cut: ``_cuts``);
+        on a box, its scene throughout."""
+        return [self.models[b] for b in rows]
+
+    def _rollout(
+        self, models: list[mujoco.MjModel], start: np.ndarray, ctrl: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
         datas = self._rollout_data
         before = [[d.warning[w].number for w in WATCHED_WARNINGS] for d in datas]
-        cold = np.zeros((len(rows), self.models[0].nv))  # no warm start from another hand's motion
+        cold = np.zeros((len(models), self.models[0].nv))  # no warm start from another hand's motion
         run = self._pool.rollout if self._pool is not None else mujoco.rollout.rollout
-        models = [self.models[b] for b in rows]
         states, sensors = run(models, datas, start, ctrl, control_spec=CONTROL, initial_warmstart=cold, chunk_size=1)
         warned = [[d.warning[w].number for w in WATCHED_WARNINGS] for d in datas] != before
-        self.stats.physics_steps += len(rows) * ctrl.shape[1]
+        self.stats.physics_steps += len(models) * ctrl.shape[1]
         return states, sensors, warned
 
-    def _tracking_error(self, sensors: np.ndarray, targets: np.ndarray, hinge0: np.ndarray) -> np.ndarray:
-        """Per hand, whether the servos lost track (blocked) at any step of ``sensors``."""
+    def _tracking_error(
+        self, idx: np.ndarray, sensors: np.ndarray, targets: np.ndarray, hinge0: np.ndarray
+    ) -> np.ndarray:
+        """Per hand (positions ``idx`` in this action's rows), whether the servos lost track
+        (blocked) at any step of ``sensors``."""
         mc = self.config.motion
         pose = sensors[..., self._pose_index]
         pos, rot = pose[..., 0:3], pose[..., 3:6]
@@ -418,6 +447,27 @@ class PhysicalHands:
         e_rot = np.linalg.norm(rot - targets[..., 3:6], axis=-1).max(axis=-1)
         e_hinge = np.abs(hinge - (hinge0[:, None] + targets[..., 6])).max(axis=-1)
         return (e_pos > mc.blocked_position) | (e_rot > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
+
+    def _cuts(self) -> list[int]:
+        """The physics steps, within an action, after which the controller reads its sensors
+        and may steer the rest of the motion (``_steer``); the first is the early check."""
+        return [self._n_early]
+
+    def _steer(
+        self, live: np.ndarray, rows: np.ndarray, acts: np.ndarray, step: int, sensed: np.ndarray, state: np.ndarray
+    ) -> None:
+        """Change the controls ``self._ctrl_now`` and servo targets ``self._targets_now`` of the
+        moving hands (positions ``live`` in this action's ``rows``) from ``step`` on, and their
+        commanded ends ``self._ends``, given the sensor readings ``sensed`` ``[k, step, nsensordata]``
+        of the steps so far and the physics state ``state`` ``[k, nstate]`` after it (of which the
+        controller reads the hand's own joints only: proprioception). A box hand's motions are
+        open loop: nothing changes."""
+
+    def _pose_after(self, b: int, planned: Pose, i: int | None) -> Pose:
+        """The commanded pose of hand ``b`` after an allowed action (position ``i`` in this
+        action's rows; None after a placement) planned to end at ``planned``. On a box, the
+        plan: its quarter-cell grid of poses is exact."""
+        return planned
 
     def act(self, actions: np.ndarray, active: np.ndarray | None = None) -> list[Outcome | None]:
         """Try ``actions[b]`` on each active hand; inactive hands get None and do not move."""
@@ -429,22 +479,40 @@ class PhysicalHands:
             return out
         acts = actions[rows]
         ctrl, targets, ends = self._plan(rows, acts)
+        targets = targets.copy()
+        self._ctrl_now, self._targets_now, self._ends = ctrl, targets, ends  # what ``_steer`` changes
         hinge0 = np.array([self.poses[b].hinge for b in rows])
         start = self.state[rows]
         n1 = self._n_early
-        states1, sensors1, warned1 = self._rollout(rows, start, ctrl[:, :n1])
-        blocked = self._tracking_error(sensors1, targets[:, :n1], hinge0)
-        go = np.flatnonzero(~blocked & np.isfinite(states1[:, -1]).all(axis=1))
-        sensors = np.full((len(rows), self.n_steps, sensors1.shape[2]), np.nan)
-        sensors[:, :n1] = sensors1
-        final = states1[:, -1].copy()
-        warned2 = False
-        if go.size and n1 < self.n_steps:
-            states2, sensors2, warned2 = self._rollout(rows[go], states1[go, -1], ctrl[go, n1:])
-            sensors[go, n1:] = sensors2
-            final[go] = states2[:, -1]
-            blocked[go] = self._tracking_error(sensors2, targets[go, n1:], hinge0[go])
-        warned = warned1 or warned2
+        cuts = sorted({c for c in self._cuts() if 0 < c < self.n_steps} | {self.n_steps})
+        sensors = np.full((len(rows), self.n_steps, self.models[0].nsensordata), np.nan)
+        blocked = np.zeros(len(rows), bool)
+        final = start.copy()
+        live = np.arange(len(rows))  # the hands still moving
+        paths: list[list[np.ndarray]] = [[] for _ in rows]
+        warned, done = False, 0
+        for cut in cuts:
+            if done:
+                self._steer(live, rows, acts, done, sensors[live, :done], final[live])
+            models = self._models(rows[live], acts[live], done)
+            states, part, w = self._rollout(models, final[live], ctrl[live, done:cut])
+            warned |= w
+            sensors[live, done:cut] = part
+            final[live] = states[:, -1]
+            for j, i in enumerate(live.tolist()):
+                paths[i].append(states[j])
+            if done < n1 <= cut:  # the early check: blocked hands stop here
+                blocked[live] = self._tracking_error(live, part, targets[live, done:cut], hinge0[live])
+                live = live[~blocked[live] & np.isfinite(states[:, -1]).all(axis=1)]
+            done = cut
+            if not live.size:
+                break
+        moved = np.flatnonzero(~blocked & np.isfinite(final).all(axis=1))
+        if moved.size and n1 < self.n_steps:
+            late = self._tracking_error(moved, sensors[moved, n1:], targets[moved, n1:], hinge0[moved])
+            blocked[moved] = late
+        ends = self._ends
+        self.readings = (rows, sensors)
         mc, s = self.config.motion, self._s
         features_of: dict[int, SlipFeatures] = {}
         for i, b in enumerate(rows):
@@ -473,7 +541,7 @@ class PhysicalHands:
                 out[b] = self._refused(b, "lost_contact")
                 continue
             self.state[b] = self._good[b] = final[i]
-            self.poses[b] = ends[i]
+            self.poses[b] = self._pose_after(b, ends[i], i)
             # The measured angle before the move (the state vector is time, then qpos), then per step.
             hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :, s["bend"]][:, 0]])
             features = integrate(
@@ -495,9 +563,7 @@ class PhysicalHands:
             out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=classify(features, self.config.slip))
         if self.traced is not None and active[self.traced]:
             i = int(np.flatnonzero(rows == self.traced)[0])
-            path = states1[i]
-            if i in go:
-                path = np.concatenate([path, states2[int(np.flatnonzero(go == i)[0])]])
+            path = np.concatenate(paths[i])
             b, done = self.traced, out[self.traced]
             self.frames.append(
                 Frame(

@@ -34,16 +34,18 @@ class MotionConfig:
     """Depth of the palm target below the surface, in metres (about 0.5 N of press)."""
     finger_bias: float = 0.005
     """Hinge target offset towards the object, in radians (rests the finger on its face)."""
-    blocked_position: float = 0.15
-    """Palm tracking error, in cells, above which a move counts as blocked."""
+    blocked_position: float = 0.2
+    """Palm tracking error, in cells, above which a move counts as blocked (a quarter turn beside a
+    wall sweeps the pad's corners 0.14 cells into it, and the wall pushes the palm that far)."""
     blocked_rotation: float = 0.25
     """Palm orientation tracking error, in radians, above which a move counts as blocked."""
     blocked_hinge: float = 0.35
     """Hinge tracking error, in radians, above which a move counts as blocked."""
     touch_threshold: float = 0.02
     """Touch reading, in newtons, above which a pad counts as touching."""
-    settle_time: float = 0.05
-    """Time a freshly placed hand is held before its first action, in seconds."""
+    settle_time: float = 0.2
+    """Time a freshly placed hand is held before its first action, in seconds (at 0.05 s a
+    perturbed start still rocks, and its touch comes and goes from one step to the next)."""
     read_time: float = 0.02
     """The final stretch of the hold over which touch readings are averaged, in seconds."""
     jitter_position: float = 0.001

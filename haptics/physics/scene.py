@@ -6,6 +6,7 @@ a thin patch geom of its own, flush with its square. The object's frame is the w
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,6 +25,31 @@ HAND_XML = ASSETS / "hand.xml"
 
 HAND_PREFIX = "hand/"
 """Prefix of every name the hand brings into a scene."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Compliance:
+    """The palm servo of a hand on a curved object, soft where it meets the surface: along the
+    pad's normal a weak spring pressed far below the surface (a near-constant force, the
+    preload, whatever the surface does under the pad) and in tilt a weak spring the contact
+    turns (the pad lies down on the surface it presses). Heading, sliding and turning about the
+    normal stay stiff. The dampings are critical for the hand's mass (70 g) and the palm's inertia."""
+
+    normal_stiffness: float = 20.0
+    """N/m; the preload falls by 0.02 N per millimetre the surface drops away."""
+    normal_damping: float = 2.4
+    """N s/m."""
+    tilt_stiffness: float = 0.005
+    """N m/rad (the boxes' stiff servo: 4)."""
+    tilt_damping: float = 6e-4
+    """N m s/rad."""
+    preload: float = 0.5
+    """N: the force pressing the palm on the surface (the boxes' stiff servo presses about as hard)."""
+
+    @property
+    def press(self) -> float:
+        """How far below the surface the normal servo's target lies, in metres."""
+        return self.preload / self.normal_stiffness
 
 
 @dataclasses.dataclass(frozen=True)
@@ -46,6 +72,9 @@ class SceneConfig:
     """Distance, in metres, within which a pad's contact with a patch is reported. The patch's
     ``margin`` is 0 and this is its ``gap``: contacts in [margin, margin + gap) are detected but
     excluded from the solver, so a patch is sensed and never pushes."""
+    compliance: Compliance = dataclasses.field(default_factory=Compliance)
+    """The palm servo of translations on curved objects (``compliant``); every other motion, and
+    every motion on a box, has the stiff servo of ``assets/mjcf/hand.xml``."""
 
 
 class BadScene(ValueError):
@@ -189,6 +218,17 @@ def _curved_object(spec: mujoco.MjSpec, obj: PatchedMesh, landmarks: Sequence[in
             gap=config.landmark_gap + sink,
             group=0,
         )
+
+
+def compliant(model: mujoco.MjModel, soft: Compliance, tilt: bool = True) -> mujoco.MjModel:
+    """A copy of a scene whose palm servo is soft along the pad's normal and (``tilt``) in tilt."""
+    out = copy.copy(model)
+    normal, turn = (soft.normal_stiffness, soft.normal_damping), (soft.tilt_stiffness, soft.tilt_damping)
+    gains = {"z": normal, "rx": turn, "ry": turn} if tilt else {"z": normal}
+    for axis, (k, c) in gains.items():
+        i = out.actuator(HAND_PREFIX + axis).id  # a position servo: force = k (target - q) - c q'
+        out.actuator_gainprm[i, 0], out.actuator_biasprm[i, 1], out.actuator_biasprm[i, 2] = k, -k, -c
+    return out
 
 
 def build_model(obj: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoco.MjModel:

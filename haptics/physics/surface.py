@@ -32,10 +32,26 @@ from haptics.objects.patches import SHARP_ANGLE, PatchedMesh
 from haptics.physics.hands import CONTACT_TOLERANCE, PhysicalHands, PhysicsConfig
 from haptics.physics.motion import Pose
 from haptics.physics.placement import Placement
+from haptics.physics.scene import compliant
 from haptics.rules import actions as act
 
-WALK_STEPS = 10
-"""Projected steps of a one-cell walk over the surface."""
+WALK_CUTS = 5
+"""Times, along a one-cell translation, that the controller reads its skin and re-plans the rest."""
+BLEND_STEPS = 10
+"""Physics steps over which a re-planned correction of the pad's height and tilt is blended in."""
+ROLL_RADIUS = 2.0
+"""Radius of curvature, in cells, the centre-of-pressure servo assumes: the pad rolls by the
+pressure's offset from its centre over this (it converges on any surface flatter than half it)."""
+FLAT_SPREAD = 0.1
+"""Spread of the pressure, in cells, beyond which the pad lies on a face (it presses at several
+points far apart) and the centre-of-pressure servo leaves it as it is."""
+MAX_ROLL = 0.35
+"""Most the pad rolls at one correction, in radians (20 degrees)."""
+SKIN_STEPS = 8
+"""Physics steps over which the skin's readings are averaged at a correction (a flat pad on a
+faceted surface chatters: its touch comes and goes from step to step)."""
+CONTACT_DATA = 10
+"""Numbers per contact of the palm's contact sensor: found, force (3), point (3), normal (3)."""
 TRANSLATIONS = {act.FORWARD: (0, 1.0), act.BACK: (0, -1.0), act.LEFT: (1, 1.0), act.RIGHT: (1, -1.0)}
 """Each translation's axis in the hand's frame (0 heading, 1 left) and sign."""
 MAX_LIFT = 0.25
@@ -311,7 +327,18 @@ def _cut_range(local: np.ndarray, inside: np.ndarray, a: float) -> tuple[np.ndar
 
 
 class SurfaceHands(PhysicalHands):
-    """A batch of physical hands on a curved object; hand ``b`` with landmark patches ``landmarks[b]``."""
+    """A batch of physical hands on a curved object; hand ``b`` with landmark patches ``landmarks[b]``.
+
+    The controller steers by touch alone (hybrid force/motion control). A translation starts as
+    the boxes' straight slide in the palm's plane; ``WALK_CUTS`` times along it the controller
+    reads the palm's tactile skin (the contact sensor ``palm_contact``: its strongest contacts'
+    normal forces, points and normals) and re-plans the rest of the slide: the pad turned onto
+    the sensed tangent plane, pressed ``press`` into it, the remaining distance along the turned
+    heading. Where it feels nothing, or a normal turned further than a sharp edge
+    (``SHARP_ANGLE``), it goes on straight in the plane it was in, out over the edge, as on a
+    box. The object's mesh is never read while acting: it labels the square under the hand for
+    observers (``_square_at``) and, when the experimenter puts a hand down (``pose_at``), where
+    the pad rests."""
 
     def __init__(
         self,
@@ -319,13 +346,22 @@ class SurfaceHands(PhysicalHands):
         landmarks: Sequence[Sequence[int]],
         config: PhysicsConfig | None = None,
         placement: Placement | None = None,
+        threads: int | None = None,
     ):
-        super().__init__(obj, landmarks, config, placement)
+        super().__init__(obj, landmarks, config, placement, threads)
+        soft = self.config.scene.compliance
+        sliding = {id(m): compliant(m, soft, tilt=False) for m in self.models}
+        lying = {id(m): compliant(m, soft) for m in self.models}
+        self._sliding = [sliding[id(m)] for m in self.models]
+        """Each hand's scene with the palm servo soft along the normal: its slides run in it."""
+        self._lying = [lying[id(m)] for m in self.models]
+        """... and soft in tilt too: the hold after a slide runs in it."""
+        self._deeper = soft.press - self.config.motion.press  # how much deeper a translation's servo presses
         smooth = obj.smooth.copy()
         smooth.apply_scale(self.cell)
-        self._surface = smooth
-        """The mesh in metres, normals smoothed across smooth edges only (for walking)."""
         self._index = SurfaceIndex(smooth)
+        """The mesh in metres, normals smoothed across smooth edges only: for placing hands and
+        labelling what they touch, never for steering them."""
         self._face_patch = obj.face_patch
         parts = obj.collision_parts().parts
         self._rest = PadRest(
@@ -334,12 +370,20 @@ class SurfaceHands(PhysicalHands):
             up=MAX_LIFT * self.cell,
             down=MAX_DROP * self.cell,
         )
-        """Where the palm rests on what MuJoCo collides (the parts, or the convex mesh itself)."""
-        t = self._traj[act.FORWARD]
-        self._progress = np.concatenate([[0.0], t.pos[:, 0] / self.cell])  # min-jerk progress, 0 -> 1
+        """Where a pad put down rests on what MuJoCo collides (the parts, or the convex mesh)."""
+        progress = self._traj[act.FORWARD].pos[:, 0] / self.cell  # min-jerk progress per step, 0 -> 1
+        self._progress = progress
+        n_move = int(np.searchsorted(progress, 1.0)) + 1  # steps of the move; a hold follows
+        self._walk_cuts = sorted(
+            {int(np.searchsorted(progress, j / WALK_CUTS)) for j in range(1, WALK_CUTS)} | {n_move}
+        )
+        self._walking = np.zeros(0, bool)
         self._dt = self.config.scene.timestep
+        slots = self._s["palm_contact"]
+        self._slots = slots
+        self._n_slots = (slots.stop - slots.start) // CONTACT_DATA
 
-    # -- the surface -------------------------------------------------------------------------
+    # -- the experimenter and observers: the mesh ------------------------------------------------
 
     def foot(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Nearest surface points ``[k, 3]`` to ``points`` (metres), their smoothed normals,
@@ -348,7 +392,7 @@ class SurfaceHands(PhysicalHands):
         return closest, self._index.normals_at(tri, bary), dist, tri
 
     def pose_at(self, point: np.ndarray, angle: float) -> Pose:
-        """A straight hand resting on the surface at ``point`` (metres), its heading ``angle``
+        """A straight hand put down on the surface at ``point`` (metres), its heading ``angle``
         radians anticlockwise (seen from outside) from the object's x axis as seen on the surface;
         the palm at the height where it rests (``Pose.lift``)."""
         foot, normal, _, _ = self.foot(np.asarray(point, dtype=np.float64)[None])
@@ -370,42 +414,10 @@ class SurfaceHands(PhysicalHands):
         _, dist, tri = self._index.closest(np.asarray(point, dtype=np.float64)[None])
         return int(self._face_patch[tri[0]]) if dist[0] < CONTACT_TOLERANCE else None
 
-    # -- planning ----------------------------------------------------------------------------
+    # -- the controller: the hand's own commands and senses ----------------------------------------
 
-    def _walk(self, poses: list[Pose], moves: list[tuple[int, float]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """All hands' waypoints of a one-cell walk, a step at a time: feet ``[k, WALK_STEPS + 1, 3]``,
-        frames ``[k, WALK_STEPS + 1, 3, 3]`` and the pad's resting heights ``[k, WALK_STEPS + 1]``."""
-        k = len(poses)
-        step = self.cell / WALK_STEPS
-        frames = np.stack([p.rot for p in poses])
-        lift = np.array([p.lift for p in poses], dtype=np.float64)
-        feet = np.stack([p.pos for p in poses]) - frames[:, :, 2] * (self.pad_half + lift)[:, None]
-        axes = np.array([axis for axis, _ in moves])
-        signs = np.array([sign for _, sign in moves])
-        free = np.zeros(k, bool)  # gone straight over an edge
-        out_feet, out_frames, out_on = [feet.copy()], [frames.copy()], [np.ones(k, bool)]
-        rows = np.arange(k)
-        for _ in range(WALK_STEPS):
-            ahead = feet + frames[rows, :, axes] * (signs * step)[:, None]
-            foot, normal, dist, _ = self.foot(ahead)
-            turn = np.arccos(np.clip(np.einsum("ij,ij->i", normal, frames[:, :, 2]), -1, 1))
-            free |= (turn > SHARP_ANGLE) | (dist > 0.3 * step)
-            feet = np.where(free[:, None], ahead, foot)
-            on = np.flatnonzero(~free)
-            if on.size:
-                frames[on] = _carry(frames[on], normal[on])
-            out_feet.append(feet.copy())
-            out_frames.append(frames.copy())
-            out_on.append(~free)
-        feet, frames, on = np.stack(out_feet, axis=1), np.stack(out_frames, axis=1), np.stack(out_on, axis=1)
-        # The pad's height at each waypoint on the surface (one query for all); gone free, the last kept.
-        lifts = np.zeros((k, WALK_STEPS + 1))
-        lifts[:, 0] = lift
-        on_surface = on.copy()
-        on_surface[:, 0] = False  # the start's height is the pose's own
-        lifts[on_surface] = self._rest.heights(feet[on_surface], frames[on_surface])
-        last = np.maximum.accumulate(np.where(on, np.arange(WALK_STEPS + 1), 0), axis=1)
-        return feet, frames, lifts[rows[:, None], last]
+    def _cuts(self) -> list[int]:
+        return [self._n_early, *self._walk_cuts]
 
     def _plan(self, rows: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[Pose]]:
         ctrl, targets, _ = super()._plan(rows, actions)
@@ -413,59 +425,162 @@ class SurfaceHands(PhysicalHands):
         for b, a in zip(rows, actions, strict=True):  # the boxes' poses round to quarter turns; these do not
             pose, t = self.poses[b], self._traj[a]
             rot = _orthonormal(pose.rot @ t.end_rot)
-            pivot = a in (act.UNBEND_PALM, act.BEND_PALM)  # the palm leaves its foot: its plane is its own
-            ends.append(
-                Pose(pose.pos + pose.rot @ t.end_pos, rot, pose.hinge + t.end_hinge, 0.0 if pivot else pose.lift)
-            )
-        walking = [i for i, (b, a) in enumerate(zip(rows, actions, strict=True)) if a in TRANSLATIONS]
-        walking = [i for i in walking if self.contacts[rows[i], 0]]  # a palm in the air moves rigidly
-        if not walking:
-            return ctrl, targets, ends
-        targets = targets.copy()
-        feet, frames, lift = self._walk(
-            [self.poses[rows[i]] for i in walking], [TRANSLATIONS[int(actions[i])] for i in walking]
-        )
-        # Per physics step (and the start): the waypoint before it and how far on, as ``Slerp`` takes it.
-        u = self._progress * WALK_STEPS
-        k = np.minimum(np.floor(u).astype(int), WALK_STEPS - 1)
-        frac = u - k
-        times = np.minimum(u, WALK_STEPS)
-        ind = np.searchsorted(np.arange(WALK_STEPS + 1), times) - 1
-        ind[times == 0] = 0
-        alpha = times - ind
-        n_walk, n_t = len(walking), len(u)
-        foot = feet[:, k] * (1 - frac)[None, :, None] + feet[:, k + 1] * frac[None, :, None]
-        height = lift[:, k] * (1 - frac) + lift[:, k + 1] * frac
-        keys = Rotation.from_matrix(frames.reshape(-1, 3, 3))  # [n_walk * (WALK_STEPS + 1)]
-        base = (np.arange(n_walk) * (WALK_STEPS + 1))[:, None]
-        before, after = keys[(base + ind).ravel()], keys[(base + ind + 1).ravel()]
-        rotvec = (before.inv() * after).as_rotvec() * np.tile(alpha, n_walk)[:, None]
-        rots = before * Rotation.from_rotvec(rotvec)  # [n_walk * n_t], hand-major
-        mats = rots.as_matrix().reshape(n_walk, n_t, 3, 3)
-        poses = [self.poses[rows[i]] for i in walking]
-        start_pos = np.stack([p.pos for p in poses])
-        start_rot = np.stack([p.rot for p in poses])
-        mc = self.config.motion
-        site = foot + mats[:, :, :, 2] * (self.pad_half + height - mc.press)[:, :, None]
-        rel_pos = np.einsum("wtj,wjk->wtk", site - start_pos[:, None], start_rot)  # in the anchor frame
-        anchor = Rotation.from_matrix(start_rot)[np.repeat(np.arange(n_walk), n_t)]
-        rel_rot = (anchor.inv() * rots).as_rotvec().reshape(n_walk, n_t, 3)
-        vel = np.gradient(rel_pos, self._dt, axis=1)
-        angvel = np.gradient(rel_rot, self._dt, axis=1)
-        idx = np.array(walking)
-        ctrl[idx, :, 0:3] = rel_pos[:, 1:] + self._ff[0:3] * vel[:, 1:]
-        ctrl[idx, :, 3:6] = rel_rot[:, 1:] + self._ff[3:6] * angvel[:, 1:]
-        targets[idx, :, 0:3] = rel_pos[:, 1:]
-        targets[idx, :, 3:6] = rel_rot[:, 1:]
-        for j, i in enumerate(walking):
-            end = mats[j, -1]
-            ends[i] = Pose(
-                pos=feet[j, -1] + end[:, 2] * (self.pad_half + lift[j, -1]),
-                rot=end,
-                hinge=poses[j].hinge,
-                lift=float(lift[j, -1]),
-            )
+            ends.append(Pose(pose.pos + pose.rot @ t.end_pos, rot, pose.hinge + t.end_hinge))
+        # With the palm touching, a translation follows the surface and a turn presses on it with
+        # the compliant servo; a palm in the air, a bend and a pivot move with the stiff one.
+        self._rows = np.asarray(rows)
+        touching = self.contacts[rows, 0].astype(bool)
+        self._walking = np.isin(actions, list(TRANSLATIONS)) & touching
+        self._turning = np.isin(actions, [act.ROTATE_CW, act.ROTATE_CCW]) & touching
+        self._pressing = self._walking | self._turning
+        if self._pressing.any():
+            targets = targets.copy()
+            ctrl[self._pressing, :, 2] -= self._deeper  # the soft normal servo's preload
+            targets[self._pressing, :, 2] -= self._deeper
         return ctrl, targets, ends
+
+    def _models(self, rows: np.ndarray, acts: np.ndarray, step: int) -> list:
+        # A slide holds the pad's tilt and lets it go for the hold, to lie down; a turn lets it go.
+        at = np.searchsorted(self._rows, rows)
+        hold = step >= self._walk_cuts[-1]
+        return [
+            (self._lying if turning or hold else self._sliding)[b] if walking or turning else self.models[b]
+            for b, walking, turning in zip(rows, self._walking[at], self._turning[at], strict=True)
+        ]
+
+    def sensed_surface(self, sensed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What the palm's skin reads over sensor rows ``sensed`` ``[k, t, nsensordata]``: the mean
+        normal force ``[k]`` (N), the force-weighted contact point ``[k, 3]``, the unit normal of
+        the surface pressing on it ``[k, 3]`` (world frame; zeros where nothing touches) and how
+        far the pressure spreads about that point ``[k]`` (m, the force-weighted deviation)."""
+        k, t = sensed.shape[:2]
+        slots = sensed[:, :, self._slots].reshape(k, t * self._n_slots, CONTACT_DATA)
+        force = np.clip(slots[:, :, 1], 0.0, None)  # the normal component, in the contact frame
+        total = force.sum(axis=1)
+        safe = np.where(total > 0, total, 1.0)
+        point = (force[:, :, None] * slots[:, :, 4:7]).sum(axis=1) / safe[:, None]
+        spread = np.sqrt((force * ((slots[:, :, 4:7] - point[:, None]) ** 2).sum(axis=2)).sum(axis=1) / safe)
+        normal = -(force[:, :, None] * slots[:, :, 7:10]).sum(axis=1)  # the skin's normals point into the object
+        length = np.linalg.norm(normal, axis=1)
+        normal = normal / np.where(length > 0, length, 1.0)[:, None]
+        return total / t, point, normal, spread
+
+    def _palm(self, state: np.ndarray) -> tuple[np.ndarray, Rotation]:
+        """The palm's position ``[3]`` and orientation in the world, as its joints read them in a
+        physics ``state`` (proprioception; the state vector is time, then the joints' positions)."""
+        q = state[1 + self._root : 1 + self._root + 7]
+        return q[:3].copy(), Rotation.from_quat(q[3:], scalar_first=True)
+
+    def _steer(
+        self, live: np.ndarray, rows: np.ndarray, acts: np.ndarray, step: int, sensed: np.ndarray, state: np.ndarray
+    ) -> None:
+        mc = self.config.motion
+        walking = self._walking[live]
+        if not walking.any() or step >= self.n_steps:
+            return
+        force, point, normal, spread = self.sensed_surface(sensed[walking, -SKIN_STEPS:])
+        ctrl, targets = self._ctrl_now, self._targets_now
+        later = np.arange(step, self.n_steps)
+        along = (self._progress[later] - self._progress[step - 1]) * self.cell
+        blend = np.minimum(1.0, (later - step + 1) / BLEND_STEPS)[:, None]
+        for i, f, c, felt, wide, st in zip(live[walking], force, point, normal, spread, state[walking], strict=True):
+            site, palm = self._palm(st)
+            n = palm.as_matrix()[:, 2]
+            if f <= mc.touch_threshold or np.arccos(np.clip(felt @ n, -1.0, 1.0)) > SHARP_ANGLE:
+                continue  # nothing felt, or a sharp edge under the pad: straight on, in the plane it was in
+            # Centre-of-pressure servo: where the pressure is concentrated (a point or a ridge of a
+            # curved surface, not a face the pad lies on) the surface falls away from the side it
+            # is not on: roll the pad about the contact, away from it, by the offset over ROLL_RADIUS.
+            offset = (c - site) - n * ((c - site) @ n) if wide < FLAT_SPREAD * self.cell else np.zeros(3)
+            axis = np.cross(offset, n)
+            size = np.linalg.norm(axis)
+            roll = (
+                Rotation.from_rotvec(axis / size * min(np.linalg.norm(offset) / (ROLL_RADIUS * self.cell), MAX_ROLL))
+                if size > 1e-12
+                else Rotation.identity()
+            )
+            goal = roll * palm
+            centre = c + roll.apply(site - c)
+            # Where the servos aimed at the step before, in the world.
+            anchor_pos, anchor = (
+                ctrl[i, step - 1, 7:10],
+                Rotation.from_quat(ctrl[i, step - 1, 10:14], scalar_first=True),
+            )
+            was = anchor_pos + anchor.apply(targets[i, step - 1, 0:3])
+            was_rot = anchor * Rotation.from_rotvec(targets[i, step - 1, 3:6])
+            # How far the palm trails its command along the surface: kept, so that a stuck palm
+            # still reads as blocked.
+            lag = was - site
+            lag -= n * (lag @ n)
+            # The servos' reference moves onto the felt surface: their soft axes are its normal and tilt.
+            ref = centre + lag
+            axis, sign = TRANSLATIONS[int(acts[i])]
+            slide = np.zeros((len(later), 3))
+            slide[:, axis] = along * sign
+            slide[:, 2] = -(mc.press + self._deeper)
+            was_here = goal.inv().apply(was - ref)
+            rel_pos = was_here + blend * (slide[0] - was_here) + (slide - slide[0])
+            rel_rot = (1.0 - blend) * (goal.inv() * was_rot).as_rotvec()
+            vel = np.diff(np.vstack([was_here, rel_pos]), axis=0) / self._dt
+            angvel = np.diff(np.vstack([rel_rot[:1] / (1.0 - blend[0]), rel_rot]), axis=0) / self._dt
+            ctrl[i, step:, 0:3] = rel_pos + self._ff[0:3] * vel
+            ctrl[i, step:, 3:6] = rel_rot + self._ff[3:6] * angvel
+            ctrl[i, step:, 7:10] = ref
+            ctrl[i, step:, 10:14] = goal.as_quat(scalar_first=True)
+            targets[i, step:, 0:3] = rel_pos
+            targets[i, step:, 3:6] = rel_rot
+
+    def _pose_after(self, b: int, planned: Pose, i: int | None) -> Pose:
+        """After a placement, a slide or a turn (the compliant servo's motions), where the palm is,
+        as its joints read it (the pad pressed ``press`` into the surface it settled on): the next
+        action starts from there. After a bend or a pivot, the plan, as on a box."""
+        if i is not None and not self._pressing[i]:
+            return planned
+        site, palm = self._palm(self.state[b])
+        rot = palm.as_matrix()
+        site = site + rot[:, 2] * self.config.motion.press
+        return Pose(self.placement.to_object(site), self.placement.rot.T @ rot, planned.hinge)
+
+    def _errors(self, sensors: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per step, the palm's tracking error ``[..., 3]`` in position and ``[...]`` in turn,
+        leaving out what is compliant: the press along the commanded normal and the tilt."""
+        pose = sensors[..., self._pose_index]
+        shape = targets.shape[:-1]
+        normals = Rotation.from_rotvec(targets[..., 3:6].reshape(-1, 3)).as_matrix()[:, :, 2].reshape(*shape, 3)
+        e_pos = pose[..., 0:3] - targets[..., 0:3]
+        e_pos -= normals * (e_pos * normals).sum(axis=-1, keepdims=True)
+        e_turn = ((pose[..., 3:6] - targets[..., 3:6]) * normals).sum(axis=-1)
+        return e_pos, e_turn
+
+    def _settling(self, b: int) -> tuple:
+        # Put down, the pad lies down on the surface under the compliant servo's preload.
+        return self._lying[b], self.config.scene.compliance.press
+
+    def _settled_error(self, d, pose: Pose, press: float) -> np.ndarray:
+        held = np.zeros((1, 7))
+        held[0, 2] = -press
+        e_pos, _ = self._errors(d.sensordata[None], held)
+        # The pad may lie down a little where it was put (the tilt is soft), not tip into a groove.
+        tilt = np.linalg.norm(d.sensordata[self._pose_index][3:6])
+        hinge = abs(float(d.sensordata[self._hinge_index]) - pose.hinge)
+        return np.array([np.linalg.norm(e_pos[0]) / self.cell, tilt, hinge])
+
+    def _tracking_error(
+        self, idx: np.ndarray, sensors: np.ndarray, targets: np.ndarray, hinge0: np.ndarray
+    ) -> np.ndarray:
+        out = super()._tracking_error(idx, sensors, targets, hinge0)
+        walking = self._pressing[idx]
+        if walking.any():
+            mc = self.config.motion
+            e_pos, e_turn = self._errors(sensors[walking], targets[walking])
+            hinge = sensors[walking][..., self._hinge_index]
+            e_hinge = np.abs(hinge - (hinge0[walking][:, None] + targets[walking][..., 6])).max(axis=-1)
+            worst_pos = np.linalg.norm(e_pos, axis=-1).max(axis=-1) / self.cell
+            worst_turn = np.abs(e_turn).max(axis=-1)
+            out[walking] = (
+                (worst_pos > mc.blocked_position) | (worst_turn > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
+            )
+        return out
 
 
 def _carry(frames: np.ndarray, normals: np.ndarray) -> np.ndarray:

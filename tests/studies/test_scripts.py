@@ -58,6 +58,12 @@ def script(name: str, *args: str) -> str:
             "bench_envs.py", ["--steps", "200", "--physics", "5"], "AsyncVectorEnv, 2 envs", marks=pytest.mark.mujoco
         ),
         ("bench_clone.py", ["--steps", "300", "--units", "40", "--iterations", "2"], "ratio stepwise / blocked"),
+        pytest.param(
+            "surface_following.py",
+            ["--objects", "sphere", "--steps", "3", "--batch", "2"],
+            "within 0.2 cell of one cell along the surface",
+            marks=pytest.mark.mujoco,
+        ),
     ],
 )
 def test_benchmarks_and_studies_run(name, args, needle):

@@ -166,6 +166,9 @@ def test_a_curved_world_refuses_placements_in_a_groove_narrower_than_the_palm():
     rngs = [np.random.default_rng(1)]
     for _ in range(30):
         world.reset("random", rngs)
-        assert world.locations()[0] not in in_groove and hands.contacts[0, 0] == 1 and hands.resting(0)
+        pose = hands.poses[0]
+        fx, fy, fz = (pose.pos - pose.rot[:, 2] * hands.pad_half) / hands.cell  # the palm's face, settled
+        on_a_wall = abs(abs(fx - 2) - 0.3 * (fz - 1)) < 0.05 and 1.1 < fz < 1.7 and 0.3 < fy < 2.7
+        assert not on_a_wall and hands.contacts[0, 0] == 1 and hands.resting(0)
     s = world.stats
     assert s.placements_refused > 0 and s.placements == 30 + s.placements_refused
