@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import mujoco
 import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
@@ -483,52 +484,54 @@ class SurfaceHands(PhysicalHands):
         later = np.arange(step, self.n_steps)
         along = (self._progress[later] - self._progress[step - 1]) * self.cell
         blend = np.minimum(1.0, (later - step + 1) / BLEND_STEPS)[:, None]
-        for i, f, c, felt, wide, st in zip(live[walking], force, point, normal, spread, state[walking], strict=True):
-            site, palm = self._palm(st)
-            n = palm.as_matrix()[:, 2]
-            if f <= mc.touch_threshold or np.arccos(np.clip(felt @ n, -1.0, 1.0)) > SHARP_ANGLE:
-                continue  # nothing felt, or a sharp edge under the pad: straight on, in the plane it was in
-            # Centre-of-pressure servo: where the pressure is concentrated (a point or a ridge of a
-            # curved surface, not a face the pad lies on) the surface falls away from the side it
-            # is not on: roll the pad about the contact, away from it, by the offset over ROLL_RADIUS.
-            offset = (c - site) - n * ((c - site) @ n) if wide < FLAT_SPREAD * self.cell else np.zeros(3)
-            axis = np.cross(offset, n)
-            size = np.linalg.norm(axis)
-            roll = (
-                Rotation.from_rotvec(axis / size * min(np.linalg.norm(offset) / (ROLL_RADIUS * self.cell), MAX_ROLL))
-                if size > 1e-12
-                else Rotation.identity()
-            )
-            goal = roll * palm
-            centre = c + roll.apply(site - c)
-            # Where the servos aimed at the step before, in the world.
-            anchor_pos, anchor = (
-                ctrl[i, step - 1, 7:10],
-                Rotation.from_quat(ctrl[i, step - 1, 10:14], scalar_first=True),
-            )
-            was = anchor_pos + anchor.apply(targets[i, step - 1, 0:3])
-            was_rot = anchor * Rotation.from_rotvec(targets[i, step - 1, 3:6])
-            # How far the palm trails its command along the surface: kept, so that a stuck palm
-            # still reads as blocked.
-            lag = was - site
-            lag -= n * (lag @ n)
-            # The servos' reference moves onto the felt surface: their soft axes are its normal and tilt.
-            ref = centre + lag
-            axis, sign = TRANSLATIONS[int(acts[i])]
-            slide = np.zeros((len(later), 3))
-            slide[:, axis] = along * sign
-            slide[:, 2] = -(mc.press + self._deeper)
-            was_here = goal.inv().apply(was - ref)
-            rel_pos = was_here + blend * (slide[0] - was_here) + (slide - slide[0])
-            rel_rot = (1.0 - blend) * (goal.inv() * was_rot).as_rotvec()
-            vel = np.diff(np.vstack([was_here, rel_pos]), axis=0) / self._dt
-            angvel = np.diff(np.vstack([rel_rot[:1] / (1.0 - blend[0]), rel_rot]), axis=0) / self._dt
-            ctrl[i, step:, 0:3] = rel_pos + self._ff[0:3] * vel
-            ctrl[i, step:, 3:6] = rel_rot + self._ff[3:6] * angvel
-            ctrl[i, step:, 7:10] = ref
-            ctrl[i, step:, 10:14] = goal.as_quat(scalar_first=True)
-            targets[i, step:, 0:3] = rel_pos
-            targets[i, step:, 3:6] = rel_rot
+        q = state[walking, 1 + self._root : 1 + self._root + 7]
+        site, palm = q[:, :3], _quat_matrix(q[:, 3:])
+        n = palm[:, :, 2]
+        # Nothing felt, or a sharp edge under the pad: straight on, in the plane it was in.
+        felt = (force > mc.touch_threshold) & (np.einsum("kj,kj->k", normal, n) >= np.cos(SHARP_ANGLE))
+        if not felt.any():
+            return
+        idx = live[walking][felt]
+        site, palm, n, c, spread = site[felt], palm[felt], n[felt], point[felt], spread[felt]
+        # Centre-of-pressure servo: where the pressure is concentrated (a point or a ridge of a
+        # curved surface, not a face the pad lies on) the surface falls away from the side it is
+        # not on: roll the pad about the contact, away from it, by the offset over ROLL_RADIUS.
+        offset = c - site
+        offset -= n * np.einsum("kj,kj->k", offset, n)[:, None]
+        offset[spread >= FLAT_SPREAD * self.cell] = 0.0
+        axis = np.cross(offset, n)
+        size = np.linalg.norm(axis, axis=1)
+        angle = np.minimum(np.linalg.norm(offset, axis=1) / (ROLL_RADIUS * self.cell), MAX_ROLL)
+        roll = _rotvec_matrix(axis * np.where(size > 1e-12, angle / np.where(size > 1e-12, size, 1.0), 0.0)[:, None])
+        goal = roll @ palm
+        centre = c + np.einsum("kij,kj->ki", roll, site - c)
+        # Where the servos aimed at the step before, in the world.
+        anchor = _quat_matrix(ctrl[idx, step - 1, 10:14])
+        was = ctrl[idx, step - 1, 7:10] + np.einsum("kij,kj->ki", anchor, targets[idx, step - 1, 0:3])
+        was_rot = anchor @ _rotvec_matrix(targets[idx, step - 1, 3:6])
+        # How far the palm trails its command along the surface: kept, so that a stuck palm still
+        # reads as blocked.
+        lag = was - site
+        lag -= n * np.einsum("kj,kj->k", lag, n)[:, None]
+        # The servos' reference moves onto the felt surface: their soft axes are its normal and tilt.
+        ref = centre + lag
+        slide = np.zeros((len(idx), len(later), 3))
+        for j, a in enumerate(acts[idx]):
+            axis_j, sign = TRANSLATIONS[int(a)]
+            slide[j, :, axis_j] = along * sign
+        slide[:, :, 2] = -(mc.press + self._deeper)
+        was_here = np.einsum("kji,kj->ki", goal, was - ref)[:, None]
+        rel_pos = was_here + blend[None] * (slide[:, :1] - was_here) + (slide - slide[:, :1])
+        turn = _matrix_rotvec(np.swapaxes(goal, 1, 2) @ was_rot)[:, None]
+        rel_rot = (1.0 - blend[None]) * turn
+        vel = np.diff(np.concatenate([was_here, rel_pos], axis=1), axis=1) / self._dt
+        angvel = np.diff(np.concatenate([turn, rel_rot], axis=1), axis=1) / self._dt
+        ctrl[idx, step:, 0:3] = rel_pos + self._ff[0:3] * vel
+        ctrl[idx, step:, 3:6] = rel_rot + self._ff[3:6] * angvel
+        ctrl[idx, step:, 7:10] = ref[:, None]
+        ctrl[idx, step:, 10:14] = _matrix_quat(goal)[:, None]
+        targets[idx, step:, 0:3] = rel_pos
+        targets[idx, step:, 3:6] = rel_rot
 
     def _pose_after(self, b: int, planned: Pose, i: int | None) -> Pose:
         """After a placement, a slide or a turn (the compliant servo's motions), where the palm is,
@@ -602,6 +605,54 @@ def _carry(frames: np.ndarray, normals: np.ndarray) -> np.ndarray:
     cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = kz, -ky, kx
     rot = np.eye(3) + cross + (cross @ cross) / (1.0 + cos)[:, None, None]
     out[turn] = rot @ frames[turn]  # orthonormal to rounding; the walk's end is a rotation's matrix again
+    return out
+
+
+def _quat_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices ``[k, 3, 3]`` of unit quaternions ``[k, 4]`` (MuJoCo's w, x, y, z)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1),
+        ],
+        axis=1,
+    )
+
+
+def _rotvec_matrix(v: np.ndarray) -> np.ndarray:
+    """Rotation matrices ``[k, 3, 3]`` of rotation vectors ``[k, 3]`` (Rodrigues' formula)."""
+    angle = np.linalg.norm(v, axis=1)
+    safe = np.where(angle > 1e-12, angle, 1.0)
+    k = v / safe[:, None]
+    cross = np.zeros((len(v), 3, 3))
+    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
+    cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
+    sin, cos = np.sin(angle)[:, None, None], (1 - np.cos(angle))[:, None, None]
+    out = np.eye(3) + sin * cross + cos * (cross @ cross)
+    out[angle <= 1e-12] = np.eye(3)
+    return out
+
+
+def _matrix_rotvec(m: np.ndarray) -> np.ndarray:
+    """Rotation vectors ``[k, 3]`` of rotation matrices ``[k, 3, 3]`` (through scipy near a half turn)."""
+    skew = np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]], axis=1) / 2
+    angle = np.arccos(np.clip((np.trace(m, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0))
+    sin = np.sin(angle)
+    out = skew * np.where(sin > 1e-9, angle / np.where(sin > 1e-9, sin, 1.0), 1.0)[:, None]
+    wide = angle > 3.0
+    if wide.any():
+        out[wide] = Rotation.from_matrix(m[wide]).as_rotvec()
+    return out
+
+
+def _matrix_quat(m: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``[k, 4]`` (w, x, y, z) of rotation matrices ``[k, 3, 3]``."""
+    out = np.zeros((len(m), 4))
+    for j, r in enumerate(m):
+        mujoco.mju_mat2Quat(out[j], np.ascontiguousarray(r).ravel())
     return out
 
 
