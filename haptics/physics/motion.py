@@ -43,9 +43,10 @@ class MotionConfig:
     """Hinge tracking error, in radians, above which a move counts as blocked."""
     touch_threshold: float = 0.02
     """Touch reading, in newtons, above which a pad counts as touching."""
-    settle_time: float = 0.2
-    """Time a freshly placed hand is held before its first action, in seconds (at 0.05 s a
-    perturbed start still rocks, and its touch comes and goes from one step to the next)."""
+    settle_time: float = 0.5
+    """Time a freshly placed hand is held before its first action, in seconds (a perturbed start
+    rings for 0.2 to 0.6 s: at 0.05 s its touch came and went from one step to the next, at 0.2 s
+    a pad's force still dipped to 1.6 times the threshold)."""
     read_time: float = 0.02
     """The final stretch of the hold over which touch readings are averaged, in seconds."""
     jitter_position: float = 0.001

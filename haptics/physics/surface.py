@@ -535,13 +535,12 @@ class SurfaceHands(PhysicalHands):
 
     def _pose_after(self, b: int, planned: Pose, i: int | None) -> Pose:
         """After a placement, a slide or a turn (the compliant servo's motions), where the palm is,
-        as its joints read it (the pad pressed ``press`` into the surface it settled on): the next
-        action starts from there. After a bend or a pivot, the plan, as on a box."""
+        as its joints read it: the pad rests on the surface there, so the next action, which presses
+        ``press`` below its start, starts from there. After a bend or a pivot, the plan, as on a box."""
         if i is not None and not self._pressing[i]:
             return planned
         site, palm = self._palm(self.state[b])
         rot = palm.as_matrix()
-        site = site + rot[:, 2] * self.config.motion.press
         return Pose(self.placement.to_object(site), self.placement.rot.T @ rot, planned.hinge)
 
     def _errors(self, sensors: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -59,6 +59,12 @@ def script(name: str, *args: str) -> str:
         ),
         ("bench_clone.py", ["--steps", "300", "--units", "40", "--iterations", "2"], "ratio stepwise / blocked"),
         pytest.param(
+            "contact_margin.py",
+            ["--object", "cube", "--runs", "2"],
+            "placements disagreeing: 0 of 384",
+            marks=pytest.mark.mujoco,
+        ),
+        pytest.param(
             "surface_following.py",
             ["--objects", "sphere", "--steps", "3", "--batch", "2"],
             "within 0.2 cell of one cell along the surface",

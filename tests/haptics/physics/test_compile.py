@@ -43,8 +43,9 @@ def test_the_cube_table_matches_the_rules(compiled):
 
 
 def test_every_state_the_table_feels_otherwise_than_the_rules_is_flagged():
-    """On the cuboid, a pose where the finger's contact is marginal (jittered placements lose it)
-    must show in the report, not silently enter the table."""
+    """On the cuboid, a state whose placements feel otherwise than the rules (a marginal touch that
+    jittered placements lose, as the bent finger's did before placements settled 0.2 s) must show
+    in the report, not silently enter the table."""
     cuboid = parse_object("cuboid")
     table, report = cached(cuboid)
     rules = compile_rules(ArticulatedRules(cuboid))

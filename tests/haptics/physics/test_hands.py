@@ -144,3 +144,19 @@ def test_threads_and_batch_mates_change_no_bit_of_a_hands_physics():
     assert np.array_equal(one, two) and felt_one == felt_two
     alone, felt_alone = _walk(PhysicalHands(CUBE, [()], threads=1), states[2:3], actions[:, 2:3])
     assert np.array_equal(alone[0], one[2]) and [f[0] for f in felt_alone] == [f[2] for f in felt_one]
+
+
+def test_placed_hands_touch_firmly_where_the_rules_say_they_touch():
+    """Issue 18's firm contact: every state of the cube put down nominally and twice perturbed
+    (as a physics-checked table does) feels exactly the rules' touch bits, and every pad that
+    touches presses with at least 3 times the touch threshold."""
+    table = compile_rules(ArticulatedRules(CUBE))
+    hands = PhysicalHands(CUBE, [()] * table.n_states)
+    rng = np.random.default_rng(0)
+    threshold = hands.config.motion.touch_threshold
+    for jitter in (None, rng, rng):
+        felt = hands.place(list(table.states), jitter=jitter)
+        assert [o.contacts for o in felt] == [tuple(int(x) for x in c) for c in table.contacts]
+        touching = table.contacts.astype(bool)
+        assert hands.touch_placed[touching].min() >= 3 * threshold
+        assert hands.touch_placed[~touching].max() < threshold
