@@ -184,6 +184,18 @@ class PhysicalHands:
             [mm.geom(f"landmark{j}").id for j in range(len(lm))]
             for mm, lm in zip(self.models, self.landmarks, strict=True)
         ]
+        # Look-up tables by geom id (what a contact's geoms are), for reading contacts quickly.
+        ngeom = max(mm.ngeom for mm in self.models)  # the scenes differ in their landmark patches only
+        self._is_pad = np.zeros(ngeom, bool)
+        self._is_pad[self._pads] = True
+        self._is_object = np.zeros(ngeom, bool)
+        self._is_object[self._object_geoms] = True
+        self._landmark_of = []
+        """Per hand, each geom's landmark index, or -1."""
+        for mm, ids in zip(self.models, self._landmark_geoms, strict=True):
+            of = np.full(ngeom, -1, dtype=np.int64)
+            of[np.asarray(ids, dtype=np.int64)] = np.arange(len(ids))
+            self._landmark_of.append(of)
         self._palm_site = m.site(HAND_PREFIX + "palm").id
         kp = m.actuator_gainprm[:, 0].copy()
         kv = -m.actuator_biasprm[:, 2].copy()
@@ -721,11 +733,11 @@ class PhysicalHands:
             )
         con = d.contact
         g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
-        pad = np.where(np.isin(g1, self._pads), g1, g2)
+        pad = np.where(self._is_pad[g1], g1, g2)
         other = np.where(pad == g1, g2, g1)
-        landmark_ids = self._landmark_geoms[b]
-        on_object = np.isin(pad, self._pads) & (np.isin(other, self._object_geoms) | np.isin(other, landmark_ids))
-        touched = sorted({landmark_ids.index(int(g)) for g in other[on_object] if g in landmark_ids})
+        landmark_of = self._landmark_of[b]
+        on_object = self._is_pad[pad] & (self._is_object[other] | (landmark_of[other] >= 0))
+        touched = sorted(set(landmark_of[other[on_object]].tolist()) - {-1})
         location = None
         for geom, touching in ((self._palm_geom, contacts[0]), (self._finger_geom, contacts[1])):
             mine = on_object & (pad == geom)
