@@ -192,7 +192,7 @@ class PhysicalHands:
         self._is_object[self._object_geoms] = True
         self._landmark_of = []
         """Per hand, each geom's landmark index, or -1."""
-        for mm, ids in zip(self.models, self._landmark_geoms, strict=True):
+        for ids in self._landmark_geoms:
             of = np.full(ngeom, -1, dtype=np.int64)
             of[np.asarray(ids, dtype=np.int64)] = np.arange(len(ids))
             self._landmark_of.append(of)
