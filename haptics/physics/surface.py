@@ -1,22 +1,20 @@
 """The physical hand on curved objects (``haptics.objects.patches.PatchedMesh``).
 
-The hand, its servos, its sensors and its ten actions are those of the boxes
-(``haptics.physics.hands``); what changes is how a translation is commanded. On a box every move is
-a rigid quarter-cell-grid motion; on a curved surface the controller walks the palm's foot
-one cell over the surface (in ten steps, each projected onto the mesh, the hand's frame
-carried along by the turning normal), the way a compliant hand follows what it presses on.
-A walk that meets a sharp edge (the normal turning more than 30 degrees in a tenth of a cell)
-goes on straight, in the plane it was in, out over the edge: as on a box, the finger or the
-palm then hangs in the air. Rotations, bendings and pivots are the boxes' quarter turns.
+The hand, its sensors and its ten actions are those of the boxes (``haptics.physics.hands``);
+what changes is how a slide or a turn is run. The hand does not know the object: the controller
+(``SurfaceHands``) uses only the hand's senses (the palm's tactile skin, its joints, its servo
+errors) and its own commands. A slide or a turn runs in a copy of the scene whose palm servo is
+compliant (``scene.Compliance``), and a slide is corrected along the way from what the palm
+feels: the pad follows the surface it presses on. Bendings and pivots are the boxes' stiff
+quarter turns.
 
-The palm is a flat pad 4.5 cm square: on a curved surface it rests where, lowered along its
-normal over the foot, it first touches what MuJoCo collides (the object's convex parts), not
-at the foot itself. Every commanded pose of a curved hand (a placement, each waypoint of a
-walk) is lifted or lowered to that height (``PadRest``): a pose sunk into the object would be
-pushed off at once, and every action from it would read as blocked.
+The mesh is used only to build the scene, to label the square under the hand for observers
+(``SurfaceIndex``: nearest points on the mesh) and, when the experimenter puts a hand down
+(``SurfaceHands.pose_at``), to stand the flat pad where it first touches what MuJoCo collides
+(``PadRest``: the object's convex parts under the pad's square).
 
-As on boxes, the controller only commands; whether an action was possible, what was felt
-and where the hand is are read from the sensors and contacts after the motion.
+As on boxes, whether an action was possible, what was felt and where the hand is are read from
+the sensors and contacts after the motion.
 """
 
 from __future__ import annotations
@@ -37,7 +35,8 @@ from haptics.physics.scene import compliant
 from haptics.rules import actions as act
 
 WALK_CUTS = 5
-"""Times, along a one-cell translation, that the controller reads its skin and re-plans the rest."""
+"""A one-cell translation is cut into this many equal stretches; after each (and at the early
+check) the controller reads its skin and re-plans the rest."""
 BLEND_STEPS = 10
 """Physics steps over which a re-planned correction of the pad's height and tilt is blended in."""
 ROLL_RADIUS = 2.0
@@ -57,8 +56,8 @@ TRANSLATIONS = {act.FORWARD: (0, 1.0), act.BACK: (0, -1.0), act.LEFT: (1, 1.0), 
 """Each translation's axis in the hand's frame (0 heading, 1 left) and sign."""
 MAX_LIFT = 0.25
 """Highest a pad is lifted above its foot to rest on the object, in cells: more, and the surface
-rises so steeply round the foot (a crevice, a fold) that the pad does not rest there; a walk's
-command is then lifted this much only (the physics decides), a placement is refused."""
+rises so steeply round the foot (a crevice, a fold) that the pad does not rest there: the
+placement is refused."""
 MAX_DROP = 0.1
 """Lowest a pad is lowered below its foot (where the convex parts lie inside the mesh), in cells;
 surfaces lower than this under the pad are another sheet of the object, not its support."""
@@ -330,11 +329,14 @@ def _cut_range(local: np.ndarray, inside: np.ndarray, a: float) -> tuple[np.ndar
 class SurfaceHands(PhysicalHands):
     """A batch of physical hands on a curved object; hand ``b`` with landmark patches ``landmarks[b]``.
 
-    The controller steers by touch alone (hybrid force/motion control). A translation starts as
-    the boxes' straight slide in the palm's plane; ``WALK_CUTS`` times along it the controller
-    reads the palm's tactile skin (the contact sensor ``palm_contact``: its strongest contacts'
-    normal forces, points and normals) and re-plans the rest of the slide: the pad turned onto
-    the sensed tangent plane, pressed ``press`` into it, the remaining distance along the turned
+    The controller steers by touch alone (hybrid force/motion control). A slide or a turn with
+    the palm touching runs with the compliant palm servo (``scene.Compliance``: a near-constant
+    press along the pad's normal; the tilt soft in turns and in the hold). A slide starts as the
+    boxes' straight slide in the palm's plane; after each of ``WALK_CUTS`` stretches of it (and
+    at the early check) the controller reads the palm's tactile skin (the contact sensor
+    ``palm_contact``: its strongest contacts' normal forces, points and normals) and its joints,
+    moves its servos' reference onto the palm's pose, rolls the pad towards where the pressure is
+    concentrated (a centre-of-pressure servo) and commands the rest of the slide along the turned
     heading. Where it feels nothing, or a normal turned further than a sharp edge
     (``SHARP_ANGLE``), it goes on straight in the plane it was in, out over the edge, as on a
     box. The object's mesh is never read while acting: it labels the square under the hand for
@@ -583,28 +585,6 @@ class SurfaceHands(PhysicalHands):
                 (worst_pos > mc.blocked_position) | (worst_turn > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
             )
         return out
-
-
-def _carry(frames: np.ndarray, normals: np.ndarray) -> np.ndarray:
-    """``frames`` ``[k, 3, 3]`` each turned by the smallest rotation taking its normal (third
-    column) to ``normals[k]``: Rodrigues' formula with the unnormalised axis ``z x n``, whose
-    length is the sine of the angle, ``I + K + K^2 / (1 + cos)``."""
-    z = frames[:, :, 2]
-    kx = z[:, 1] * normals[:, 2] - z[:, 2] * normals[:, 1]
-    ky = z[:, 2] * normals[:, 0] - z[:, 0] * normals[:, 2]
-    kz = z[:, 0] * normals[:, 1] - z[:, 1] * normals[:, 0]
-    turn = (kx * kx + ky * ky + kz * kz) >= 1e-24  # (sin >= 1e-12; below, the frame is kept)
-    out = frames.copy()
-    if not turn.any():
-        return out
-    kx, ky, kz = kx[turn], ky[turn], kz[turn]
-    cos = (z[turn] * normals[turn]).sum(axis=1)
-    cross = np.zeros((len(kx), 3, 3))
-    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -kz, ky, -kx
-    cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = kz, -ky, kx
-    rot = np.eye(3) + cross + (cross @ cross) / (1.0 + cos)[:, None, None]
-    out[turn] = rot @ frames[turn]  # orthonormal to rounding; the walk's end is a rotation's matrix again
-    return out
 
 
 def _quat_matrix(q: np.ndarray) -> np.ndarray:
