@@ -446,17 +446,22 @@ class PhysicalHands:
         self.stats.physics_steps += len(models) * ctrl.shape[1]
         return states, sensors, warned
 
+    def _pose_errors(self, idx: np.ndarray, sensors: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per hand (positions ``idx`` in this action's rows) and step, the palm servos' position
+        error ``[..., 3]`` (m) and orientation error ``[...]`` (rad) against their targets."""
+        pose = sensors[..., self._pose_index]
+        return pose[..., 0:3] - targets[..., 0:3], np.linalg.norm(pose[..., 3:6] - targets[..., 3:6], axis=-1)
+
     def _tracking_error(
         self, idx: np.ndarray, sensors: np.ndarray, targets: np.ndarray, hinge0: np.ndarray
     ) -> np.ndarray:
         """Per hand (positions ``idx`` in this action's rows), whether the servos lost track
         (blocked) at any step of ``sensors``."""
         mc = self.config.motion
-        pose = sensors[..., self._pose_index]
-        pos, rot = pose[..., 0:3], pose[..., 3:6]
+        e_pos, e_rot = self._pose_errors(idx, sensors, targets)
+        e_pos = np.linalg.norm(e_pos, axis=-1).max(axis=-1) / self.cell
+        e_rot = e_rot.max(axis=-1)
         hinge = sensors[..., self._hinge_index]
-        e_pos = np.linalg.norm(pos - targets[..., 0:3], axis=-1).max(axis=-1) / self.cell
-        e_rot = np.linalg.norm(rot - targets[..., 3:6], axis=-1).max(axis=-1)
         e_hinge = np.abs(hinge - (hinge0[:, None] + targets[..., 6])).max(axis=-1)
         return (e_pos > mc.blocked_position) | (e_rot > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
 
@@ -469,8 +474,8 @@ class PhysicalHands:
         self, live: np.ndarray, rows: np.ndarray, acts: np.ndarray, step: int, sensed: np.ndarray, state: np.ndarray
     ) -> None:
         """Change the controls ``self._ctrl_now`` and servo targets ``self._targets_now`` of the
-        moving hands (positions ``live`` in this action's ``rows``) from ``step`` on, and their
-        commanded ends ``self._ends``, given the sensor readings ``sensed`` ``[k, step, nsensordata]``
+        moving hands (positions ``live`` in this action's ``rows``) from ``step`` on, given the
+        sensor readings ``sensed`` ``[k, step, nsensordata]``
         of the steps so far and the physics state ``state`` ``[k, nstate]`` after it (of which the
         controller reads the hand's own joints only: proprioception). A box hand's motions are
         open loop: nothing changes."""
@@ -491,8 +496,7 @@ class PhysicalHands:
             return out
         acts = actions[rows]
         ctrl, targets, ends = self._plan(rows, acts)
-        targets = targets.copy()
-        self._ctrl_now, self._targets_now, self._ends = ctrl, targets, ends  # what ``_steer`` changes
+        self._ctrl_now, self._targets_now = ctrl, targets  # what ``_steer`` changes (in place)
         hinge0 = np.array([self.poses[b].hinge for b in rows])
         start = self.state[rows]
         n1 = self._n_early
@@ -523,7 +527,6 @@ class PhysicalHands:
         if moved.size and n1 < self.n_steps:
             late = self._tracking_error(moved, sensors[moved, n1:], targets[moved, n1:], hinge0[moved])
             blocked[moved] = late
-        ends = self._ends
         self.readings = (rows, sensors)
         mc, s = self.config.motion, self._s
         features_of: dict[int, SlipFeatures] = {}

@@ -437,7 +437,6 @@ class SurfaceHands(PhysicalHands):
         self._turning = np.isin(actions, [act.ROTATE_CW, act.ROTATE_CCW]) & touching
         self._pressing = self._walking | self._turning
         if self._pressing.any():
-            targets = targets.copy()
             ctrl[self._pressing, :, 2] -= self._deeper  # the soft normal servo's preload
             targets[self._pressing, :, 2] -= self._deeper
         return ctrl, targets, ends
@@ -468,11 +467,12 @@ class SurfaceHands(PhysicalHands):
         normal = normal / np.where(length > 0, length, 1.0)[:, None]
         return total / t, point, normal, spread
 
-    def _palm(self, state: np.ndarray) -> tuple[np.ndarray, Rotation]:
-        """The palm's position ``[3]`` and orientation in the world, as its joints read them in a
-        physics ``state`` (proprioception; the state vector is time, then the joints' positions)."""
-        q = state[1 + self._root : 1 + self._root + 7]
-        return q[:3].copy(), Rotation.from_quat(q[3:], scalar_first=True)
+    def _palm(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The palm's positions ``[k, 3]`` and rotation matrices ``[k, 3, 3]`` in the world, as its
+        joints read them in physics ``states`` ``[k, nstate]`` (proprioception; a state vector is
+        time, then the joints' positions)."""
+        q = states[:, 1 + self._root : 1 + self._root + 7]
+        return q[:, :3].copy(), _quat_matrix(q[:, 3:])
 
     def _steer(
         self, live: np.ndarray, rows: np.ndarray, acts: np.ndarray, step: int, sensed: np.ndarray, state: np.ndarray
@@ -486,8 +486,7 @@ class SurfaceHands(PhysicalHands):
         later = np.arange(step, self.n_steps)
         along = (self._progress[later] - self._progress[step - 1]) * self.cell
         blend = np.minimum(1.0, (later - step + 1) / BLEND_STEPS)[:, None]
-        q = state[walking, 1 + self._root : 1 + self._root + 7]
-        site, palm = q[:, :3], _quat_matrix(q[:, 3:])
+        site, palm = self._palm(state[walking])
         n = palm[:, :, 2]
         # Nothing felt, or a sharp edge under the pad: straight on, in the plane it was in.
         felt = (force > mc.touch_threshold) & (np.einsum("kj,kj->k", normal, n) >= np.cos(SHARP_ANGLE))
@@ -541,16 +540,15 @@ class SurfaceHands(PhysicalHands):
         ``press`` below its start, starts from there. After a bend or a pivot, the plan, as on a box."""
         if i is not None and not self._pressing[i]:
             return planned
-        site, palm = self._palm(self.state[b])
-        rot = palm.as_matrix()
-        return Pose(self.placement.to_object(site), self.placement.rot.T @ rot, planned.hinge)
+        site, palm = self._palm(self.state[b][None])
+        return Pose(self.placement.to_object(site[0]), self.placement.rot.T @ palm[0], planned.hinge)
 
     def _errors(self, sensors: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per step, the palm's tracking error ``[..., 3]`` in position and ``[...]`` in turn,
         leaving out what is compliant: the press along the commanded normal and the tilt."""
         pose = sensors[..., self._pose_index]
         shape = targets.shape[:-1]
-        normals = Rotation.from_rotvec(targets[..., 3:6].reshape(-1, 3)).as_matrix()[:, :, 2].reshape(*shape, 3)
+        normals = _rotvec_matrix(targets[..., 3:6].reshape(-1, 3))[:, :, 2].reshape(*shape, 3)
         e_pos = pose[..., 0:3] - targets[..., 0:3]
         e_pos -= normals * (e_pos * normals).sum(axis=-1, keepdims=True)
         e_turn = ((pose[..., 3:6] - targets[..., 3:6]) * normals).sum(axis=-1)
@@ -569,22 +567,13 @@ class SurfaceHands(PhysicalHands):
         hinge = abs(float(d.sensordata[self._hinge_index]) - pose.hinge)
         return np.array([np.linalg.norm(e_pos[0]) / self.cell, tilt, hinge])
 
-    def _tracking_error(
-        self, idx: np.ndarray, sensors: np.ndarray, targets: np.ndarray, hinge0: np.ndarray
-    ) -> np.ndarray:
-        out = super()._tracking_error(idx, sensors, targets, hinge0)
-        walking = self._pressing[idx]
-        if walking.any():
-            mc = self.config.motion
-            e_pos, e_turn = self._errors(sensors[walking], targets[walking])
-            hinge = sensors[walking][..., self._hinge_index]
-            e_hinge = np.abs(hinge - (hinge0[walking][:, None] + targets[walking][..., 6])).max(axis=-1)
-            worst_pos = np.linalg.norm(e_pos, axis=-1).max(axis=-1) / self.cell
-            worst_turn = np.abs(e_turn).max(axis=-1)
-            out[walking] = (
-                (worst_pos > mc.blocked_position) | (worst_turn > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
-            )
-        return out
+    def _pose_errors(self, idx: np.ndarray, sensors: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        e_pos, e_rot = super()._pose_errors(idx, sensors, targets)
+        pressing = self._pressing[idx]
+        if pressing.any():  # the compliant servo: only the error in the plane and the turn count
+            e_pos[pressing], turn = self._errors(sensors[pressing], targets[pressing])
+            e_rot[pressing] = np.abs(turn)
+        return e_pos, e_rot
 
 
 def _quat_matrix(q: np.ndarray) -> np.ndarray:
