@@ -184,9 +184,9 @@ def report(results: dict, sweep: SweepResult, scale, out: Path, wall_s: float, b
         f"learning {scale.epochs} epochs. Sweep of {len(results) + len(sweep.failed)} runs on `{backend}`, "
         f"wall time {wall_s / 60:.1f} min ({len(sweep.resumed)} runs read back from an earlier, interrupted sweep).",
         "",
-        "Worlds: the articulated hand on `table` (the physics-checked table: every outcome measured by MuJoCo); "
-        "the palm-only hand on `reference` (it has no physical model). Figures are held-out means with 95 % CIs "
-        "over seeds; chance is a uniform guess; the ceiling is the symmetry ceiling (docs/model.md section 6).",
+        "Worlds: both hands on `table` (each hand's physics-checked table: every outcome measured by MuJoCo, the "
+        "palm-only hand with its edge-rolling reflex). Figures are held-out means with 95 % CIs over seeds; chance "
+        "is a uniform guess; the ceiling is the symmetry ceiling (docs/model.md section 6).",
         "",
         "## Claims",
         "",

@@ -368,18 +368,20 @@ def _physical_object(args: argparse.Namespace):
     )
 
 
-def _pairs(obj) -> int:
-    return compile_rules(rules_for("articulated", obj)).n_states * 10
+def _pairs(obj, hand: str) -> int:
+    table = compile_rules(rules_for(hand, obj))
+    return table.n_states * len(table.actions)
 
 
 def cmd_check_physics(args: argparse.Namespace) -> int:
     from haptics.physics import check_physics
 
     obj = _physical_object(args)
-    recorder = _recorder(args, "check-physics", {"object": obj.name, "walk": args.walk, "seed": args.seed})
-    total = _pairs(obj) + args.walk
+    meta = {"object": obj.name, "hand": args.hand, "walk": args.walk, "seed": args.seed}
+    recorder = _recorder(args, "check-physics", meta)
+    total = _pairs(obj, args.hand) + args.walk
     with _recording(recorder), progress_bar(total, f"check-physics {obj.name}", not args.quiet) as tick:
-        report = check_physics(obj, args.walk, args.seed, progress=tick, recorder=recorder)
+        report = check_physics(obj, args.walk, args.seed, progress=tick, recorder=recorder, hand=args.hand)
     if args.json:
         print(json.dumps(report))
         return 0
@@ -403,9 +405,10 @@ def cmd_compile(args: argparse.Namespace) -> int:
 
     obj = _physical_object(args)
     config = PhysicsConfig()
-    out = check_writable(args.out or cache_path(provenance(obj, config, args.runs, args.seed)), "table (--out)")
-    with progress_bar(_pairs(obj) * args.runs, f"compile {obj.name}", not args.quiet) as tick:
-        table, report = compile_physics(obj, args.runs, args.seed, config, progress=tick)
+    prov = provenance(obj, config, args.runs, args.seed, args.hand)
+    out = check_writable(args.out or cache_path(prov), "table (--out)")
+    with progress_bar(_pairs(obj, args.hand) * args.runs, f"compile {obj.name}", not args.quiet) as tick:
+        table, report = compile_physics(obj, args.runs, args.seed, config, progress=tick, hand=args.hand)
     save_table(table, report, out)
     report["path"] = str(out)
     if args.json:

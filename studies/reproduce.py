@@ -3,9 +3,9 @@ Figure 6 (goal-oriented learning against the random walk with memory) and Figure
 landmarks), with a results table, the figures and ``REPORT.md``: each claim of the paper
 beside our figure, chance and the symmetry ceiling, and whether it holds.
 
-Worlds: the articulated hand explores and reaches on the physics-checked table (``table``:
-every outcome measured by MuJoCo, at table speed); the palm-only hand has no physical
-model, so it runs on the reference rules. The report names the world of every figure.
+Worlds: both hands explore, and the articulated hand reaches, on their physics-checked tables
+(``table``: every outcome measured by MuJoCo, at table speed; the palm-only hand is
+``haptics.physics.palm``). The report names the world of every figure.
 """
 
 from __future__ import annotations
@@ -55,7 +55,8 @@ EXPLORE = [
 
 
 def world_of(hand: str) -> str:
-    return "table" if hand == "articulated" else "reference"
+    """The world a hand's runs use: its physics-checked table (both hands have one)."""
+    return "table"
 
 
 def explore_params(

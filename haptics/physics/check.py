@@ -8,8 +8,9 @@ import time
 import numpy as np
 
 from haptics.objects.box import Box
-from haptics.physics.hands import Outcome, PhysicalHands, PhysicsConfig
-from haptics.rules.hands import ArticulatedRules
+from haptics.physics.hands import Outcome, PhysicsConfig
+from haptics.physics.palm import physical_hands
+from haptics.rules.hands import rules_for
 from haptics.rules.table import REFUSED, TransitionTable, compile_rules
 
 
@@ -33,7 +34,7 @@ def _expected(table: TransitionTable, s: int, a: int) -> dict:
         "allowed": True,
         "state": t,
         "contacts": [int(x) for x in table.contacts[t]],
-        "bent": int(table.bent[t]),
+        "bent": None if table.bent is None else int(table.bent[t]),
         "slip": table.actions.names[a],
         "landmarks": sorted(int(x) for x in table.touched[t] if x >= 0),
         "location": int(table.location[t]),
@@ -77,12 +78,13 @@ class Agreement:
         }
 
 
-def check_pairs(obj: Box, config: PhysicsConfig | None = None, progress=None) -> Agreement:
-    """Every (state, action) pair reachable from the RL start, each from a freshly placed hand."""
-    table = compile_rules(ArticulatedRules(obj))
+def check_pairs(obj: Box, config: PhysicsConfig | None = None, progress=None, hand: str = "articulated") -> Agreement:
+    """Every (state, action) pair of the ``hand`` reachable from the RL start, each from a freshly
+    placed hand."""
+    table = compile_rules(rules_for(hand, obj))
     index = {st: i for i, st in enumerate(table.states)}
     every = tuple(range(obj.n_locations))  # landmark bit j is square j: the bits name the squares
-    hands = PhysicalHands(obj, [every] * table.n_states, config)
+    hands = physical_hands(hand)(obj, [every] * table.n_states, config)
     result = Agreement()
     for a in range(len(table.actions)):
         hands.place(list(table.states))
@@ -101,13 +103,15 @@ def check_walk(
     config: PhysicsConfig | None = None,
     progress=None,
     recorder=None,
+    hand: str = "articulated",
 ) -> Agreement:
-    """A walk of ``n`` uniformly random actions from the RL start; the rules follow the physics.
+    """A walk of the ``hand`` of ``n`` uniformly random actions from the RL start; the rules
+    follow the physics.
 
     ``recorder`` (a ``haptics.recording.Recorder``) records the walk, action by action."""
-    table = compile_rules(ArticulatedRules(obj))
+    table = compile_rules(rules_for(hand, obj))
     index = {st: i for i, st in enumerate(table.states)}
-    hands = PhysicalHands(obj, [tuple(range(obj.n_locations))], config)
+    hands = physical_hands(hand)(obj, [tuple(range(obj.n_locations))], config)
     if recorder is not None:
         recorder.attach_hands(hands, obj, np.arange(obj.n_locations))
     hands.place([table.states[table.start]])
@@ -130,15 +134,22 @@ def check_walk(
 
 
 def check_physics(
-    obj: Box, walk: int, seed: int, config: PhysicsConfig | None = None, progress=None, recorder=None
+    obj: Box,
+    walk: int,
+    seed: int,
+    config: PhysicsConfig | None = None,
+    progress=None,
+    recorder=None,
+    hand: str = "articulated",
 ) -> dict:
     started = time.perf_counter()
-    pairs = check_pairs(obj, config, progress)
+    pairs = check_pairs(obj, config, progress, hand)
     t_pairs = time.perf_counter() - started
     rng = np.random.default_rng(seed)
-    walked = check_walk(obj, walk, rng, config, progress, recorder) if walk else Agreement()
+    walked = check_walk(obj, walk, rng, config, progress, recorder, hand) if walk else Agreement()
     return {
         "object": obj.name,
+        "hand": hand,
         "pairs": pairs.as_dict(),
         "walk": walked.as_dict(),
         "pairs_wall_s": t_pairs,

@@ -21,10 +21,11 @@ import numpy as np
 
 from haptics.files import atomic_write, cache_dir
 from haptics.objects.box import Box
-from haptics.physics.hands import PhysicalHands, PhysicsConfig
+from haptics.physics.hands import PhysicsConfig
+from haptics.physics.palm import physical_hands
 from haptics.physics.scene import HAND_XML
 from haptics.physics.slip import NONE
-from haptics.rules.hands import ArticulatedRules, HandState
+from haptics.rules.hands import HandState, rules_for
 from haptics.rules.table import REFUSED, TransitionTable, compile_rules
 
 FORMAT = "haptics-table/2"
@@ -35,12 +36,12 @@ class BadTable(ValueError):
     """A table file that cannot be used (corrupt, another format, another object)."""
 
 
-def provenance(obj: Box, config: PhysicsConfig, runs: int, seed: int) -> dict:
+def provenance(obj: Box, config: PhysicsConfig, runs: int, seed: int, hand: str = "articulated") -> dict:
     """Everything the table's outcomes depend on."""
     return {
         "format": FORMAT,
         "object": obj.name,
-        "hand": "articulated",
+        "hand": hand,
         "runs": runs,
         "seed": seed,
         "physics": dataclasses.asdict(config),
@@ -51,7 +52,7 @@ def provenance(obj: Box, config: PhysicsConfig, runs: int, seed: int) -> dict:
 
 def cache_path(prov: dict) -> Path:
     digest = hashlib.sha256(json.dumps(prov, sort_keys=True).encode()).hexdigest()[:16]
-    return cache_dir("tables") / f"{prov['object']}-{digest}.json"
+    return cache_dir("tables") / f"{prov['object']}-{prov['hand']}-{digest}.json"
 
 
 def _vote(values: list) -> tuple:
@@ -61,17 +62,22 @@ def _vote(values: list) -> tuple:
 
 
 def compile_physics(
-    obj: Box, runs: int = 3, seed: int = 0, config: PhysicsConfig | None = None, progress=None
+    obj: Box,
+    runs: int = 3,
+    seed: int = 0,
+    config: PhysicsConfig | None = None,
+    progress=None,
+    hand: str = "articulated",
 ) -> tuple[TransitionTable, dict]:
-    """Run every reachable (state, action) pair ``runs`` times; the table and a report."""
+    """Run every reachable (state, action) pair of the ``hand`` ``runs`` times; the table and a report."""
     if runs < 1:
         raise ValueError(f"runs must be at least 1, got {runs}")
     config = config or PhysicsConfig()
-    rules = compile_rules(ArticulatedRules(obj))
+    rules = compile_rules(rules_for(hand, obj))
     index = {st: i for i, st in enumerate(rules.states)}
     n_s, n_a = rules.n_states, len(rules.actions)
     every = tuple(range(obj.n_locations))  # landmark bit j is square j: bits name the squares touched
-    hands = PhysicalHands(obj, [every] * n_s, config)
+    hands = physical_hands(hand)(obj, [every] * n_s, config)
     rng = np.random.default_rng(seed)
     started = time.perf_counter()
     nxt = [[[] for _ in range(n_a)] for _ in range(n_s)]
@@ -122,7 +128,8 @@ def compile_physics(
         felt, same = _vote(p)
         obs.append(felt)
         bent, contacts, _, location = felt
-        want = (int(rules.bent[s]), tuple(int(c) for c in rules.contacts[s]), rules.location[s])
+        bent_rules = None if rules.bent is None else int(rules.bent[s])
+        want = (bent_rules, tuple(int(c) for c in rules.contacts[s]), rules.location[s])
         reasons = [] if same else ["placements disagree"]
         if (bent, tuple(contacts), location if location is not None else want[2]) != want:
             reasons.append("feels other than the rules")
@@ -135,11 +142,11 @@ def compile_physics(
         if len(squares) > 2:
             flags.append({"state": s, "action": None, "why": [f"touches {len(squares)} squares"]})
         touched[s, : min(2, len(squares))] = squares[:2]
-    prov = provenance(obj, config, runs, seed)
+    prov = provenance(obj, config, runs, seed, hand)
     table = TransitionTable(
         actions=rules.actions,
         next=table_next,
-        bent=np.array([o[0] for o in obs], dtype=np.int64),
+        bent=None if rules.bent is None else np.array([o[0] for o in obs], dtype=np.int64),
         contacts=np.array([o[1] for o in obs], dtype=np.int64),
         touched=touched,
         location=np.array([rules.location[s] if o[3] is None else o[3] for s, o in enumerate(obs)], dtype=np.int64),
@@ -182,7 +189,7 @@ def save_table(table: TransitionTable, report: dict, path: Path) -> Path:
         "kind": list(table.kind),
         "next": table.next.tolist(),
         "slip": table.slip.tolist(),
-        "bent": table.bent.tolist(),
+        "bent": None if table.bent is None else table.bent.tolist(),
         "contacts": table.contacts.tolist(),
         "touched": table.touched.tolist(),
         "location": table.location.tolist(),
@@ -192,15 +199,15 @@ def save_table(table: TransitionTable, report: dict, path: Path) -> Path:
     return atomic_write(path, json.dumps(data))
 
 
-def load_table(path: Path, obj: Box) -> tuple[TransitionTable, dict]:
-    """A table file, checked against ``obj`` and the rules' state list; never unpickles."""
+def load_table(path: Path, obj: Box, hand: str = "articulated") -> tuple[TransitionTable, dict]:
+    """A table file, checked against ``obj``, the ``hand`` and its rules' state list; never unpickles."""
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise BadTable(f"{path}: not a readable table file ({e})") from e
     if not isinstance(data, dict) or data.get("format") != FORMAT:
         raise BadTable(f"{path}: not a {FORMAT} file")
-    rules = compile_rules(ArticulatedRules(obj))
+    rules = compile_rules(rules_for(hand, obj))
     try:
         states = tuple(
             HandState(tuple(s["normal"]), tuple(s["palm"]), tuple(s["heading"]), bool(s["bent"]))
@@ -208,22 +215,26 @@ def load_table(path: Path, obj: Box) -> tuple[TransitionTable, dict]:
         )
         if (
             data["provenance"]["object"] != obj.name
+            or data["provenance"].get("hand", "articulated") != hand
             or states != rules.states
             or tuple(data["actions"]) != rules.actions.names
         ):
-            raise BadTable(f"{path}: the table is for another object or hand ({data['provenance']['object']})")
-        arrays = {
-            k: np.asarray(data[k], dtype=np.int64) for k in ("next", "slip", "bent", "contacts", "touched", "location")
-        }
+            prov = data["provenance"]
+            raise BadTable(
+                f"{path}: the table is for another object or hand ({prov['object']}, "
+                f"{prov.get('hand', 'articulated')} hand), not the {obj.name} object with the {hand} hand"
+            )
+        has_joint = rules.bent is not None
+        keys = ("next", "slip", "contacts", "touched", "location") + (("bent",) if has_joint else ())
+        arrays = {k: np.asarray(data[k], dtype=np.int64) for k in keys}
         n_s, n_a = rules.n_states, len(rules.actions)
         shapes = {
             "next": (n_s, n_a),
             "slip": (n_s, n_a),
-            "bent": (n_s,),
-            "contacts": (n_s, 2),
+            "contacts": (n_s, rules.contacts.shape[1]),
             "touched": (n_s, 2),
             "location": (n_s,),
-        }
+        } | ({"bent": (n_s,)} if has_joint else {})
         for k, shape in shapes.items():
             if arrays[k].shape != shape:
                 raise BadTable(f"{path}: '{k}' has shape {arrays[k].shape}, expected {shape}")
@@ -232,7 +243,7 @@ def load_table(path: Path, obj: Box) -> tuple[TransitionTable, dict]:
         table = TransitionTable(
             actions=rules.actions,
             next=arrays["next"],
-            bent=arrays["bent"],
+            bent=arrays.get("bent"),
             contacts=arrays["contacts"],
             touched=arrays["touched"],
             location=arrays["location"],
@@ -251,21 +262,28 @@ def load_table(path: Path, obj: Box) -> tuple[TransitionTable, dict]:
 
 
 def physics_table(
-    obj: Box, runs: int = 3, seed: int = 0, config: PhysicsConfig | None = None, progress=None, log=None
+    obj: Box,
+    runs: int = 3,
+    seed: int = 0,
+    config: PhysicsConfig | None = None,
+    progress=None,
+    log=None,
+    hand: str = "articulated",
 ) -> tuple[TransitionTable, Path]:
-    """The cached table for ``obj`` and these parameters, compiled first if there is none. Two
-    processes that need the same missing table compile it once: the second waits for the first."""
+    """The cached table of the ``hand`` on ``obj`` for these parameters, compiled first if there
+    is none. Two processes that need the same missing table compile it once: the second waits
+    for the first."""
     config = config or PhysicsConfig()
-    path = cache_path(provenance(obj, config, runs, seed))
+    path = cache_path(provenance(obj, config, runs, seed, hand))
     if path.exists():
-        return load_table(path, obj)[0], path
+        return load_table(path, obj, hand)[0], path
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_name(path.name + ".lock"), "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if path.exists():  # compiled by another process while this one waited
-            return load_table(path, obj)[0], path
+            return load_table(path, obj, hand)[0], path
         if log:
-            log(f"compiling the physics table of the {obj.name} object (cached at {path})")
-        table, report = compile_physics(obj, runs, seed, config, progress)
+            log(f"compiling the physics table of the {hand} hand on the {obj.name} object (cached at {path})")
+        table, report = compile_physics(obj, runs, seed, config, progress, hand)
         save_table(table, report, path)
     return table, path

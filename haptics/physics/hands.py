@@ -20,7 +20,15 @@ import numpy as np
 
 from haptics.objects.box import Box, face_normal
 from haptics.objects.polycube import Polycube
-from haptics.physics.motion import MotionConfig, Pose, compose, measured_state, nominal_pose, trajectories
+from haptics.physics.motion import (
+    MotionConfig,
+    Pose,
+    Trajectory,
+    compose,
+    measured_state,
+    nominal_pose,
+    trajectories,
+)
 from haptics.physics.placement import Placement
 from haptics.physics.scene import HAND_PREFIX, SceneConfig, build_model
 from haptics.physics.slip import NONE, SlipConfig, SlipFeatures, classify, integrate
@@ -73,10 +81,10 @@ class Outcome:
     """``moved``, ``blocked`` (tracking error), ``lost_contact`` or ``fault`` (physics blow-up)."""
     slip: int
     """The slip event: an action index, or ``slip.NONE``."""
-    bent: int
-    """1 when the hinge sensor reads more than 45 degrees."""
-    contacts: tuple[int, int]
-    """Touch bits (palm, finger) after the hold."""
+    bent: int | None
+    """1 when the hinge sensor reads more than 45 degrees (None: a hand without a finger)."""
+    contacts: tuple[int, ...]
+    """Touch bits (palm, finger), or (palm,) for the palm-only hand, after the hold."""
     landmarks: tuple[int, ...]
     """Indices of the landmark bits touched by either pad."""
     location: int | None
@@ -132,7 +140,8 @@ def _slices(model: mujoco.MjModel) -> dict[str, slice]:
 
 
 class PhysicalHands:
-    """A batch of hands; hand ``b`` explores a copy of ``obj`` with landmark squares ``landmarks[b]``.
+    """A batch of palm/finger hands; hand ``b`` explores a copy of ``obj`` with landmark squares
+    ``landmarks[b]`` (``haptics.physics.palm.PalmHands``: the palm alone).
 
     ``threads`` (default: every core the process is given) step the batch's hands in parallel.
     Each motion starts from its hand's own state with a cold solver (no warm start left over
@@ -147,13 +156,14 @@ class PhysicalHands:
         placement: Placement | None = None,
         threads: int | None = None,
     ):
+        finger = self.FINGER
         self.obj = obj
         self.config = config = config or PhysicsConfig()
         cache: dict[tuple[int, ...], mujoco.MjModel] = {}
         self.landmarks = [tuple(int(x) for x in lm) for lm in landmarks]
         for lm in self.landmarks:
             if lm not in cache:
-                cache[lm] = build_model(obj, lm, config.scene)
+                cache[lm] = build_model(obj, lm, config.scene, finger=finger)
         self.models = [cache[lm] for lm in self.landmarks]
         m = self.models[0]
         self._data = {id(mm): mujoco.MjData(mm) for mm in cache.values()}
@@ -163,8 +173,9 @@ class PhysicalHands:
         self._pool = mujoco.rollout.Rollout(nthread=self.threads) if self.threads > 1 else None
         self._s = _slices(m)
         self._pose_index = np.array([self._s[f"pose_{k}"].start for k in ("x", "y", "z", "rx", "ry", "rz")])
-        self._hinge_index = self._s["bend"].start
-        self._touch_index = np.array([self._s["palm_touch"].start, self._s["finger_touch"].start])
+        self._hinge_index = self._s["bend"].start if finger else None
+        pads = ("palm", "finger") if finger else ("palm",)
+        self._touch_index = np.array([self._s[f"{pad}_touch"].start for pad in pads])
         self.cell = config.scene.cell
         self.pad_half = float(m.geom(HAND_PREFIX + "palm").size[2])
         pad_edge = 2 * float(m.geom(HAND_PREFIX + "palm").size[0])
@@ -173,13 +184,12 @@ class PhysicalHands:
                 f"the hand's pads are {pad_edge * 100:.1f} cm; cells of {self.cell * 100:.1f} cm are too small"
             )
         self._root = m.joint(HAND_PREFIX + "root").qposadr[0]
-        self._bend = m.joint(HAND_PREFIX + "bend").qposadr[0]
+        self._bend = m.joint(HAND_PREFIX + "bend").qposadr[0] if finger else None
         self._palm_geom = m.geom(HAND_PREFIX + "palm").id
-        self._finger_geom = m.geom(HAND_PREFIX + "finger").id
         self._object_geom = m.geom("object").id
         cell_geoms = [g for g in range(m.ngeom) if m.geom(g).name.startswith(("object_cell", "object_part"))]
         self._object_geoms = np.array(cell_geoms or [self._object_geom])  # what the hand collides with
-        self._pads = np.array([self._palm_geom, self._finger_geom])
+        self._pads = np.array([m.geom(HAND_PREFIX + pad).id for pad in pads])
         self._landmark_geoms = [
             [mm.geom(f"landmark{j}").id for j in range(len(lm))]
             for mm, lm in zip(self.models, self.landmarks, strict=True)
@@ -200,22 +210,11 @@ class PhysicalHands:
         kp = m.actuator_gainprm[:, 0].copy()
         kv = -m.actuator_biasprm[:, 2].copy()
         self._ff = kv / kp  # feed-forward: a target moving at v is commanded ahead by (kv / kp) v
-        hinge_point = m.body(HAND_PREFIX + "finger").pos.copy()
-        self._traj = trajectories(config.motion, config.scene.timestep, self.cell, hinge_point)
-        self._ctrl = np.stack(
-            [
-                np.concatenate(
-                    [
-                        t.pos + self._ff[0:3] * t.vel,
-                        t.rotvec + self._ff[3:6] * t.angvel,
-                        (t.hinge + self._ff[6] * t.hinge_vel)[:, None],
-                    ],
-                    axis=1,
-                )
-                for t in self._traj
-            ]
-        )  # [A, n, 7], hinge column relative to the commanded hinge
-        self._targets = np.stack([np.concatenate([t.pos, t.rotvec, t.hinge[:, None]], axis=1) for t in self._traj])
+        self._nu = m.nu
+        """Servos: the palm's six, then the hinge's (a hand with a finger)."""
+        self._traj = self._trajectories(m)
+        self._ctrl = np.stack([self._servo_ctrl(t) for t in self._traj])  # [A, n, nu], hinge relative to the command
+        self._targets = np.stack([self._servo_targets(t) for t in self._traj])
         self.n_steps = self._ctrl.shape[1]
         self._n_early = min(self.n_steps, max(1, round(config.early_check / config.scene.timestep)))
         self._n_read = max(1, round(config.motion.read_time / config.scene.timestep))
@@ -223,11 +222,11 @@ class PhysicalHands:
         self.state = np.zeros((len(self.models), self.nstate))
         self._good = np.zeros_like(self.state)
         self.poses: list[Pose | None] = [None] * len(self.models)
-        self.contacts = np.zeros((len(self.models), 2), dtype=np.int64)
+        self.contacts = np.zeros((len(self.models), len(pads)), dtype=np.int64)
         self.since_placed = np.zeros((len(self.models), 2), dtype=np.int64)
         """Per hand, actions tried and actions allowed since it was last placed."""
-        self.touch_placed = np.zeros((len(self.models), 2))
-        """Per hand, the mean touch force (N) of its palm and finger over the last ``read_time`` of
+        self.touch_placed = np.zeros((len(self.models), len(pads)))
+        """Per hand, the mean touch force (N) of its palm (and finger) over the last ``read_time`` of
         its settle when it was last placed (what its touch bits were read from)."""
         self.settled = np.zeros((len(self.models), 3))
         """Per hand, how far the palm settled from its commanded pose when it was last placed:
@@ -250,9 +249,35 @@ class PhysicalHands:
         if placement is not None:
             self.set_placement(placement)
 
+    FINGER = True
+    """Whether the hand has its finger (the scene's hand, its servos and its sensors)."""
+
     @property
     def batch_size(self) -> int:
         return len(self.models)
+
+    @property
+    def n_pads(self) -> int:
+        """Pads that touch: palm and finger, or the palm alone."""
+        return len(self._pads)
+
+    def _trajectories(self, m: mujoco.MjModel) -> list[Trajectory]:
+        """Each action's trajectory (the palm/finger hand's ten)."""
+        hinge_point = m.body(HAND_PREFIX + "finger").pos.copy()
+        return trajectories(self.config.motion, self.config.scene.timestep, self.cell, hinge_point)
+
+    def _servo_ctrl(self, t: Trajectory) -> np.ndarray:
+        """``[n, nu]`` controls of a trajectory: its servo targets with feed-forward (the hinge
+        column relative to the commanded hinge)."""
+        cols = [t.pos + self._ff[0:3] * t.vel, t.rotvec + self._ff[3:6] * t.angvel]
+        if self.FINGER:
+            cols.append((t.hinge + self._ff[6] * t.hinge_vel)[:, None])
+        return np.concatenate(cols, axis=1)
+
+    def _servo_targets(self, t: Trajectory) -> np.ndarray:
+        """``[n, nu]`` servo targets of a trajectory (what tracking errors are measured against)."""
+        cols = [t.pos, t.rotvec] + ([t.hinge[:, None]] if self.FINGER else [])
+        return np.concatenate(cols, axis=1)
 
     def set_placement(self, placement: Placement) -> None:
         """Stand the object at ``placement`` (place the hands again afterwards)."""
@@ -304,9 +329,7 @@ class PhysicalHands:
         self.stats = PhysicsStats(*(int(v) for v in snapshot["stats"]))
         # What each hand last felt follows from its state, pose and touch bits (as ``act`` found it).
         self._last = [
-            self._observe(b, contacts=(int(self.contacts[b, 0]), int(self.contacts[b, 1])))
-            if self.poses[b] is not None
-            else None
+            self._observe(b, contacts=tuple(int(c) for c in self.contacts[b])) if self.poses[b] is not None else None
             for b in range(self.batch_size)
         ]
 
@@ -357,10 +380,11 @@ class PhysicalHands:
                 hinge = hinge + jitter.uniform(-1, 1) * mc.jitter_rotation
             d.qpos[self._root : self._root + 3] = pos
             d.qpos[self._root + 3 : self._root + 7] = quat
-            d.qpos[self._bend] = hinge
+            if self.FINGER:
+                d.qpos[self._bend] = hinge
             self._hold(d, pose, press)
             mujoco.mj_step(m, d, nstep=n_settle - n_read)
-            touch = np.zeros(2)  # read as after an action: the mean over the settle's last read_time
+            touch = np.zeros(self.n_pads)  # read as after an action: the mean over the settle's last read_time
             for _ in range(n_read):
                 mujoco.mj_step(m, d)
                 touch += d.sensordata[self._touch_index]
@@ -371,7 +395,7 @@ class PhysicalHands:
             self._good[b] = self.state[b]
             self.settled[b] = self._settled_error(d, pose, press)
             self.poses[b] = self._pose_after(b, pose, None)
-            obs = self._observe(b, contacts=(int(touch[0] > mc.touch_threshold), int(touch[1] > mc.touch_threshold)))
+            obs = self._observe(b, contacts=tuple(int(t > mc.touch_threshold) for t in touch))
             self._last[b] = obs
             self.contacts[b] = obs.contacts
             out.append(obs)
@@ -385,13 +409,8 @@ class PhysicalHands:
         """Position (cells), orientation and hinge (rad) errors of a held hand against its hold targets."""
         sensed = d.sensordata[self._pose_index]
         held = np.array([0.0, 0.0, -press])
-        return np.array(
-            [
-                np.linalg.norm(sensed[0:3] - held) / self.cell,
-                np.linalg.norm(sensed[3:6]),
-                abs(float(d.sensordata[self._hinge_index]) - pose.hinge),
-            ]
-        )
+        hinge = abs(float(d.sensordata[self._hinge_index]) - pose.hinge) if self.FINGER else 0.0
+        return np.array([np.linalg.norm(sensed[0:3] - held) / self.cell, np.linalg.norm(sensed[3:6]), hinge])
 
     def resting(self, b: int) -> bool:
         """Whether hand ``b`` settled, when placed, within the tracking limits of its commanded pose.
@@ -408,24 +427,26 @@ class PhysicalHands:
         d.mocap_pos[0], d.mocap_quat[0] = seen.pos, seen.quat()
         d.ctrl[:] = 0.0
         d.ctrl[2] = -(mc.press if press is None else press)
-        d.ctrl[6] = pose.hinge + mc.finger_bias
+        if self.FINGER:
+            d.ctrl[6] = pose.hinge + mc.finger_bias
 
     # -- acting ------------------------------------------------------------------------------
 
     def _plan(self, rows: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[Pose]]:
-        """Per hand: controls ``[n, 14]`` (servo targets with feed-forward, then the anchor's
-        pose), servo targets ``[n, 7]`` in the anchor frame, and the commanded pose after."""
-        mc = self.config.motion
-        ctrl = np.zeros((len(rows), self.n_steps, 14))
+        """Per hand: controls ``[n, nu + 7]`` (servo targets with feed-forward, then the anchor's
+        pose), servo targets ``[n, nu]`` in the anchor frame, and the commanded pose after."""
+        mc, nu = self.config.motion, self._nu
+        ctrl = np.zeros((len(rows), self.n_steps, nu + 7))
         ends = []
         for i, (b, a) in enumerate(zip(rows, actions, strict=True)):
             pose = self.poses[b]
             assert pose is not None, "place the hand before acting"
-            ctrl[i, :, :7] = self._ctrl[a]
-            ctrl[i, :, 6] += pose.hinge + mc.finger_bias
+            ctrl[i, :, :nu] = self._ctrl[a]
+            if self.FINGER:
+                ctrl[i, :, 6] += pose.hinge + mc.finger_bias
             seen = self.placement.to_world(pose)
-            ctrl[i, :, 7:10] = seen.pos
-            ctrl[i, :, 10:14] = seen.quat()
+            ctrl[i, :, nu : nu + 3] = seen.pos
+            ctrl[i, :, nu + 3 : nu + 7] = seen.quat()
             ends.append(compose(pose, self._traj[a]))
         return ctrl, self._targets[actions], ends
 
@@ -461,6 +482,8 @@ class PhysicalHands:
         e_pos, e_rot = self._pose_errors(idx, sensors, targets)
         e_pos = np.linalg.norm(e_pos, axis=-1).max(axis=-1) / self.cell
         e_rot = e_rot.max(axis=-1)
+        if not self.FINGER:
+            return (e_pos > mc.blocked_position) | (e_rot > mc.blocked_rotation)
         hinge = sensors[..., self._hinge_index]
         e_hinge = np.abs(hinge - (hinge0[:, None] + targets[..., 6])).max(axis=-1)
         return (e_pos > mc.blocked_position) | (e_rot > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
@@ -473,12 +496,16 @@ class PhysicalHands:
     def _steer(
         self, live: np.ndarray, rows: np.ndarray, acts: np.ndarray, step: int, sensed: np.ndarray, state: np.ndarray
     ) -> None:
-        """Change the controls ``self._ctrl_now`` and servo targets ``self._targets_now`` of the
-        moving hands (positions ``live`` in this action's ``rows``) from ``step`` on, given the
-        sensor readings ``sensed`` ``[k, step, nsensordata]``
+        """Change the controls ``self._ctrl_now``, servo targets ``self._targets_now`` and planned
+        end poses ``self._ends_now`` of the moving hands (positions ``live`` in this action's
+        ``rows``) from ``step`` on, given the sensor readings ``sensed`` ``[k, step, nsensordata]``
         of the steps so far and the physics state ``state`` ``[k, nstate]`` after it (of which the
         controller reads the hand's own joints only: proprioception). A box hand's motions are
         open loop: nothing changes."""
+
+    def _classify(self, features: SlipFeatures) -> int:
+        """The slip event of a motion's features (``haptics.physics.slip.classify``)."""
+        return classify(features, self.config.slip)
 
     def _pose_after(self, b: int, planned: Pose, i: int | None) -> Pose:
         """The commanded pose of hand ``b`` after an allowed action (position ``i`` in this
@@ -496,7 +523,7 @@ class PhysicalHands:
             return out
         acts = actions[rows]
         ctrl, targets, ends = self._plan(rows, acts)
-        self._ctrl_now, self._targets_now = ctrl, targets  # what ``_steer`` changes (in place)
+        self._ctrl_now, self._targets_now, self._ends_now = ctrl, targets, ends  # what ``_steer`` changes
         hinge0 = np.array([self.poses[b].hinge for b in rows])
         start = self.state[rows]
         n1 = self._n_early
@@ -547,27 +574,28 @@ class PhysicalHands:
                 out[b] = self._refused(b, "blocked")
                 continue
             tail = sensors[i, -self._n_read :]
-            contacts = (
-                int(tail[:, s["palm_touch"]].mean() > mc.touch_threshold),
-                int(tail[:, s["finger_touch"]].mean() > mc.touch_threshold),
-            )
-            if contacts == (0, 0):
+            contacts = tuple(int(f > mc.touch_threshold) for f in tail[:, self._touch_index].mean(axis=0))
+            if not any(contacts):
                 self.stats.lost_contact += 1
                 out[b] = self._refused(b, "lost_contact")
                 continue
             self.state[b] = self._good[b] = final[i]
             self.poses[b] = self._pose_after(b, ends[i], i)
-            # The measured angle before the move (the state vector is time, then qpos), then per step.
-            hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :, s["bend"]][:, 0]])
+            if self.FINGER:
+                # The measured angle before the move (the state vector is time, then qpos), then per step.
+                hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :, s["bend"]][:, 0]])
+                finger_vel = sensors[i, :, s["finger_vel"]]
+            else:
+                hinge, finger_vel = np.zeros(self.n_steps + 1), np.zeros((self.n_steps, 3))
             features = integrate(
                 sensors[i, :, s["palm_vel"]],
                 sensors[i, :, s["palm_gyro"]],
-                sensors[i, :, s["finger_vel"]],
+                finger_vel,
                 hinge,
                 self.config.scene.timestep,
                 self.cell,
                 palm_counted=bool(self.contacts[b, 0] or contacts[0]),
-                finger_counted=bool(self.contacts[b, 1] or contacts[1]),
+                finger_counted=self.FINGER and bool(self.contacts[b, 1] or contacts[1]),
             )
             features_of[int(b)] = features
             obs = self._observe(b, contacts=contacts)
@@ -575,7 +603,7 @@ class PhysicalHands:
             self.contacts[b] = contacts
             self.stats.allowed += 1
             self.since_placed[b, 1] += 1
-            out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=classify(features, self.config.slip))
+            out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=self._classify(features))
         if self.traced is not None and active[self.traced]:
             i = int(np.flatnonzero(rows == self.traced)[0])
             path = np.concatenate(paths[i])
@@ -603,16 +631,15 @@ class PhysicalHands:
 
     @property
     def pad_half_sizes(self) -> np.ndarray:
-        """``[2, 3]`` half sizes of the palm and finger pads (box geoms)."""
-        m = self.models[0]
-        return np.stack([m.geom_size[self._palm_geom], m.geom_size[self._finger_geom]]).copy()
+        """``[n_pads, 3]`` half sizes of the palm and finger pads (box geoms)."""
+        return self.models[0].geom_size[self._pads].copy()
 
     def pad_poses(self, b: int, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World positions ``[k, 2, 3]`` and quaternions ``[k, 2, 4]`` (MuJoCo's w, x, y, z) of
-        hand ``b``'s palm and finger pads in each of ``states``."""
+        """World positions ``[k, n_pads, 3]`` and quaternions ``[k, n_pads, 4]`` (MuJoCo's w, x, y,
+        z) of hand ``b``'s palm and finger pads in each of ``states``."""
         m, d = self.models[b], self._scratch_data(b)
-        pos = np.zeros((len(states), 2, 3))
-        quat = np.zeros((len(states), 2, 4))
+        pos = np.zeros((len(states), self.n_pads, 3))
+        quat = np.zeros((len(states), self.n_pads, 4))
         for k, st in enumerate(states):
             mujoco.mj_setState(m, d, st, STATE)
             mujoco.mj_kinematics(m, d)
@@ -628,15 +655,16 @@ class PhysicalHands:
         mujoco.mj_resetData(m, d)
         d.qpos[self._root : self._root + 3] = pose.pos
         d.qpos[self._root + 3 : self._root + 7] = pose.quat()
-        d.qpos[self._bend] = pose.hinge
+        if self.FINGER:
+            d.qpos[self._bend] = pose.hinge
         mujoco.mj_kinematics(m, d)
 
     def nominal_pad_poses(self, b: int, state: HandState) -> tuple[np.ndarray, np.ndarray]:
-        """Pad poses ``[2, 3]``, ``[2, 4]`` of hand ``b`` placed at the nominal pose of ``state``
+        """Pad poses ``[n_pads, 3]``, ``[n_pads, 4]`` of hand ``b`` placed at the nominal pose of ``state``
         (no physics: where a world without it draws the hand)."""
         d = self._scratch_data(b)
         self.pose_data(d, state)
-        quat = np.zeros((2, 4))
+        quat = np.zeros((self.n_pads, 4))
         for j, g in enumerate(self._pads):
             mujoco.mju_mat2Quat(quat[j], d.geom_xmat[g])
         return d.geom_xpos[self._pads].copy(), quat
@@ -650,8 +678,7 @@ class PhysicalHands:
         mujoco.mj_forward(m, d)
         con = d.contact
         g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
-        palm, finger = self._pads
-        pad1, pad2 = (g1 == palm) | (g1 == finger), (g2 == palm) | (g2 == finger)
+        pad1, pad2 = self._is_pad[g1], self._is_pad[g2]
         # a pad against the object or a patch, in the solver (sensed-only patch contacts carry no force)
         rows = np.flatnonzero((pad1 != pad2) & (np.asarray(con.efc_address) >= 0))
         forces = np.zeros((len(rows), 3))
@@ -724,16 +751,13 @@ class PhysicalHands:
         d = self._data[id(m)]
         mujoco.mj_setState(m, d, self.state[b], STATE)
         self._hold(d, self.poses[b])
-        s, mc = self._s, self.config.motion
+        mc = self.config.motion
         if contacts is not None:  # the touch bits came from the motion: poses and contacts suffice
             mujoco.mj_kinematics(m, d)
             mujoco.mj_collision(m, d)
         else:
             mujoco.mj_forward(m, d)
-            contacts = (
-                int(d.sensordata[s["palm_touch"]][0] > mc.touch_threshold),
-                int(d.sensordata[s["finger_touch"]][0] > mc.touch_threshold),
-            )
+            contacts = tuple(int(f > mc.touch_threshold) for f in d.sensordata[self._touch_index])
         con = d.contact
         g1, g2 = np.asarray(con.geom1), np.asarray(con.geom2)
         pad = np.where(self._is_pad[g1], g1, g2)
@@ -742,17 +766,18 @@ class PhysicalHands:
         on_object = self._is_pad[pad] & (self._is_object[other] | (landmark_of[other] >= 0))
         touched = sorted(set(landmark_of[other[on_object]].tolist()) - {-1})
         location = None
-        for geom, touching in ((self._palm_geom, contacts[0]), (self._finger_geom, contacts[1])):
+        for geom, touching in zip(self._pads.tolist(), contacts, strict=True):
             mine = on_object & (pad == geom)
             if touching and mine.any():
                 location = self._square_at(self.placement.to_object(np.asarray(con.pos)[mine].mean(axis=0)))
                 if location is not None:
                     break
         palm = d.site_xpos[self._palm_site].copy()
+        hinge = float(d.qpos[self._bend]) if self.FINGER else 0.0
         measured = measured_state(
             self.placement.to_object(palm),
             self.placement.rot.T @ d.site_xmat[self._palm_site].reshape(3, 3),
-            float(d.qpos[self._bend]),
+            hinge,
             self.cell,
             self.pad_half,
         )
@@ -760,7 +785,7 @@ class PhysicalHands:
             allowed=True,
             reason="placed",
             slip=NONE,
-            bent=int(d.qpos[self._bend] > np.pi / 4),
+            bent=int(hinge > np.pi / 4) if self.FINGER else None,
             contacts=contacts,
             landmarks=tuple(touched),
             location=location,

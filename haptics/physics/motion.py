@@ -53,6 +53,18 @@ class MotionConfig:
     """Largest in-plane offset of a perturbed start, in metres (a physics-checked table)."""
     jitter_rotation: float = 0.02
     """Largest palm turn and hinge offset of a perturbed start, in radians."""
+    reach_time: float = 0.1
+    """The palm-only hand: duration of each half-cell slide of a translation, in seconds (it
+    slides half a cell, feels, and then slides on or rolls over an edge and slides on)."""
+    feel_time: float = 0.02
+    """The palm-only hand: the pause after the first half-cell slide, in seconds, over which the
+    skin is read for an edge under the pad."""
+    roll_time: float = 0.12
+    """The palm-only hand: duration of its quarter-turn roll over an edge, in seconds."""
+    edge_reach: float = 0.5
+    """The palm-only hand: its skin feels an edge under the pad when no contact lies further
+    ahead of the pad's centre than this fraction of the pad's half edge (on a face the contacts
+    reach the pad's leading corners: 1.0)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -201,3 +213,94 @@ def compose(pose: Pose, traj: Trajectory) -> Pose:
     """The commanded pose after ``traj`` completes from ``pose``."""
     rot = np.rint(pose.rot @ traj.end_rot)  # quarter turns stay exact
     return Pose(pos=pose.pos + pose.rot @ traj.end_pos, rot=rot, hinge=pose.hinge + traj.end_hinge)
+
+
+def _min_jerk(n: int, start: int, n_move: int) -> tuple[np.ndarray, np.ndarray]:
+    """Progress ``[n]`` (0 -> 1) of a minimum-jerk move over physics steps ``start + 1`` to
+    ``start + n_move`` (0 before, 1 after), and its rate per step."""
+    tau = np.clip((np.arange(1, n + 1) - start) / n_move, 0.0, 1.0)
+    return 10 * tau**3 - 15 * tau**4 + 6 * tau**5, (30 * tau**2 - 60 * tau**3 + 30 * tau**4) * (tau < 1) / n_move
+
+
+def _axis_angle(axis: np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """``[n, 3, 3]`` rotations by ``theta`` ``[n]`` about the unit ``axis`` (Rodrigues)."""
+    k = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    s, c = np.sin(theta)[:, None, None], np.cos(theta)[:, None, None]
+    return np.eye(3) + s * k + (1 - c) * (k @ k)
+
+
+PALM_DIRECTIONS = {act.FORWARD: (1, 0, 0), act.BACK: (-1, 0, 0), act.LEFT: (0, 1, 0), act.RIGHT: (0, -1, 0)}
+"""Each translation's direction in the pad's frame (x heading, y left)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PalmMotions:
+    """The palm-only hand's six actions (``haptics.physics.palm``): ``straight[a]`` for each,
+    and for each translation ``rolled[a]``, the same motion until ``feel_step`` and from there a
+    quarter-turn roll over the edge at the pad's centre line, then the rest of the cell along the
+    next face. Every trajectory has ``feel_step`` steps in common and the same length."""
+
+    straight: list[Trajectory]
+    rolled: dict[int, Trajectory]
+    feel_step: int
+    """Physics steps of the first half-cell slide and the pause to feel (the reflex's cut)."""
+
+
+def palm_motions(config: MotionConfig, timestep: float, cell: float, pad_half: float) -> PalmMotions:
+    """The palm-only hand's trajectories, in the anchor frame (the pose the hand starts from).
+
+    A translation along ``d`` slides half a cell (``reach_time``) and pauses (``feel_time``).
+    Straight on, it slides the second half. Rolled, it turns a quarter turn (``roll_time``)
+    about the line under the pad's centre on its contact plane (``pad_half`` below the palm's
+    site), axis ``z x d``, which carries the pad's normal ``z`` onto ``d``; then it slides the
+    second half along its new heading (``-z`` in the anchor frame)."""
+    n_reach = round(config.reach_time / timestep)
+    n_feel = n_reach + round(config.feel_time / timestep)
+    n_roll = round(config.roll_time / timestep)
+    n_hold = round(config.hold_time / timestep)
+    n = n_feel + n_roll + n_reach + n_hold
+    half = cell / 2
+    up = np.array([0.0, 0.0, 1.0])
+    zeros3, zeros = np.zeros((n, 3)), np.zeros(n)
+
+    def trajectory(pos, normal, rotvec, end_pos, end_rot) -> Trajectory:
+        return Trajectory(
+            pos=pos - config.press * normal,
+            vel=np.gradient(pos, timestep, axis=0),
+            rotvec=rotvec,
+            angvel=np.gradient(rotvec, timestep, axis=0),
+            hinge=zeros,
+            hinge_vel=zeros,
+            end_pos=end_pos,
+            end_rot=end_rot,
+            end_hinge=0.0,
+        )
+
+    first, _ = _min_jerk(n, 0, n_reach)
+    straight, rolled = [], {}
+    for a in range(len(act.UNARTICULATED)):
+        if a in (act.ROTATE_CW, act.ROTATE_CCW):
+            sign = -1.0 if a == act.ROTATE_CW else 1.0
+            s, _ = _min_jerk(n, 0, round(config.move_time / timestep))
+            rotvec = zeros3.copy()
+            rotvec[:, 2] = sign * HALF_PI * s
+            end_rot = np.array([[0.0, -sign, 0.0], [sign, 0.0, 0.0], [0.0, 0.0, 1.0]])
+            straight.append(trajectory(zeros3.copy(), np.tile(up, (n, 1)), rotvec, np.zeros(3), end_rot))
+            continue
+        d = np.array(PALM_DIRECTIONS[a], dtype=np.float64)
+        second, _ = _min_jerk(n, n_feel, n_reach)
+        pos = (first + second)[:, None] * half * d
+        straight.append(trajectory(pos, np.tile(up, (n, 1)), zeros3.copy(), cell * d, np.eye(3)))
+        # Rolled: about the edge line through q (under the pad's centre), then along -z.
+        axis = np.cross(up, d)
+        roll, _ = _min_jerk(n, n_feel, n_roll)
+        slide, _ = _min_jerk(n, n_feel + n_roll, n_reach)
+        turn = _axis_angle(axis, HALF_PI * roll)
+        q = half * d - pad_half * up
+        centre = half * d * first[:, None]  # before the roll, the first slide
+        rolled_pos = q + turn @ (pad_half * up) - half * up * slide[:, None]
+        pos = np.where((np.arange(n) < n_feel)[:, None], centre, rolled_pos)
+        normal = turn @ up
+        end_rot = np.rint(turn[-1])
+        rolled[a] = trajectory(pos, normal, HALF_PI * roll[:, None] * axis, pos[-1], end_rot)
+    return PalmMotions(straight=straight, rolled=rolled, feel_step=n_feel)

@@ -25,6 +25,9 @@ HAND_XML = ASSETS / "hand.xml"
 
 HAND_PREFIX = "hand/"
 """Prefix of every name the hand brings into a scene."""
+CONTACT_DATA = 10
+"""Numbers per contact of the palm's skin (the ``palm_contact`` sensor): found, force (3, the
+normal first, in the contact frame), point (3) and normal (3), in the world frame."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -109,8 +112,26 @@ def polycube_mesh(cube: Polycube, cell: float) -> trimesh.Trimesh:
     return mesh
 
 
-def build_spec(obj: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoco.MjSpec:
-    """The scene as an ``MjSpec``: hand, object mesh, landmark patches."""
+FINGER_PARTS = {"sensor": ("finger_touch", "finger_vel", "finger_gyro", "bend"), "actuator": ("bend",)}
+"""What the hand's finger brings besides its body (and the hinge, joint and geom in it)."""
+
+
+def hand_spec(finger: bool = True) -> mujoco.MjSpec:
+    """The hand of ``assets/mjcf/hand.xml``; without ``finger``, the palm alone (the palm-only hand
+    of Yan et al. 2018: the same palm, servos and palm sensors, the finger's body, hinge, servo and
+    sensors deleted)."""
+    spec = mujoco.MjSpec.from_file(str(HAND_XML))
+    if not finger:
+        for name in FINGER_PARTS["sensor"]:
+            spec.delete(spec.sensor(name))
+        for name in FINGER_PARTS["actuator"]:
+            spec.delete(spec.actuator(name))
+        spec.delete(spec.body("finger"))
+    return spec
+
+
+def build_spec(obj: Box, landmarks: Sequence[int], config: SceneConfig, finger: bool = True) -> mujoco.MjSpec:
+    """The scene as an ``MjSpec``: hand (with or without its ``finger``), object mesh, landmark patches."""
     landmarks = [int(x) for x in landmarks]
     if len(set(landmarks)) != len(landmarks) or any(not 0 <= x < obj.n_locations for x in landmarks):
         raise BadScene(f"landmarks must be distinct location ids in 0..{obj.n_locations - 1}, got {landmarks}")
@@ -121,7 +142,7 @@ def build_spec(obj: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoc
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
     spec.option.iterations = config.iterations
     spec.option.gravity = [0.0, 0.0, 0.0]  # the object is held; the hand presses itself onto it
-    spec.attach(mujoco.MjSpec.from_file(str(HAND_XML)), prefix=HAND_PREFIX, frame=spec.worldbody.add_frame())
+    spec.attach(hand_spec(finger), prefix=HAND_PREFIX, frame=spec.worldbody.add_frame())
     if isinstance(obj, PatchedMesh):
         _curved_object(spec, obj, landmarks, config)
         return spec
@@ -231,9 +252,9 @@ def compliant(model: mujoco.MjModel, soft: Compliance, tilt: bool = True) -> muj
     return out
 
 
-def build_model(obj: Box, landmarks: Sequence[int], config: SceneConfig) -> mujoco.MjModel:
+def build_model(obj: Box, landmarks: Sequence[int], config: SceneConfig, finger: bool = True) -> mujoco.MjModel:
     try:
-        return build_spec(obj, landmarks, config).compile()
+        return build_spec(obj, landmarks, config, finger).compile()
     except ValueError as e:
         if isinstance(e, BadScene):
             raise

@@ -99,3 +99,28 @@ def classify(f: SlipFeatures, config: SlipConfig = SlipConfig()) -> int:
         return NONE
     key = (_sign(float(travel[0]), config.min_travel), _sign(float(travel[1]), config.min_travel))
     return TRANSLATIONS.get(key, NONE)
+
+
+ROLLS = {act.FORWARD: (1, 0), act.BACK: (-1, 0), act.LEFT: (0, -1), act.RIGHT: (0, 1)}
+"""The palm-only hand: the (pitch, roll) signs of each translation's roll over an edge (about
+``z x d``: forward pitches about +y, left rolls about -x)."""
+
+
+def classify_palm(f: SlipFeatures, config: SlipConfig = SlipConfig()) -> int:
+    """The palm-only hand's action whose signature the features show, or ``NONE``: a turn about
+    the normal alone is a rotation; a travel of a cell is a translation, either flat or with a
+    quarter turn over the edge ahead (and none other)."""
+    roll = _sign(float(f.palm_turn[0]), config.min_turn)
+    pitch = _sign(float(f.palm_turn[1]), config.min_turn)
+    yaw = _sign(float(f.palm_turn[2]), config.min_turn)
+    travel = (_sign(float(f.palm_travel[0]), config.min_travel), _sign(float(f.palm_travel[1]), config.min_travel))
+    if yaw:
+        if roll or pitch or travel != (0, 0):
+            return NONE
+        return act.ROTATE_CW if yaw < 0 else act.ROTATE_CCW
+    if not f.palm_counted:
+        return NONE
+    a = TRANSLATIONS.get(travel, NONE)
+    if a == NONE or (pitch, roll) not in ((0, 0), ROLLS[a]):
+        return NONE
+    return a

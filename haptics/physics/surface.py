@@ -31,7 +31,7 @@ from haptics.objects.patches import SHARP_ANGLE, PatchedMesh
 from haptics.physics.hands import CONTACT_TOLERANCE, PhysicalHands, PhysicsConfig
 from haptics.physics.motion import Pose
 from haptics.physics.placement import Placement
-from haptics.physics.scene import compliant
+from haptics.physics.scene import CONTACT_DATA, compliant
 from haptics.rules import actions as act
 
 WALK_CUTS = 5
@@ -50,8 +50,6 @@ MAX_ROLL = 0.35
 SKIN_STEPS = 8
 """Physics steps over which the skin's readings are averaged at a correction (a flat pad on a
 faceted surface chatters: its touch comes and goes from step to step)."""
-CONTACT_DATA = 10
-"""Numbers per contact of the palm's contact sensor: found, force (3), point (3), normal (3)."""
 TRANSLATIONS = {act.FORWARD: (0, 1.0), act.BACK: (0, -1.0), act.LEFT: (1, 1.0), act.RIGHT: (1, -1.0)}
 """Each translation's axis in the hand's frame (0 heading, 1 left) and sign."""
 MAX_LIFT = 0.25

@@ -60,6 +60,8 @@ FACE_COLOURS = {
 }
 """Colour of each face in the unit-location map (light: + faces, dark: - faces)."""
 NO_HITS = (0, 0, 0)
+PADS = ("palm", "finger")
+"""The hand's pads, as the recording names them (the palm-only hand: the palm alone)."""
 SLIP_CHANNELS = ("palm_forward", "palm_left", "palm_yaw", "finger_forward", "finger_left", "hinge")
 """What the slip discretiser integrates over a motion: pad travel in cells, turns in radians."""
 
@@ -186,15 +188,9 @@ class Recorder:
             self._patches(obj, landmarks, cell)
         else:
             self._squares(obj, landmarks, cell)
-        halves = self.hands.pad_half_sizes
-        rec.log(
-            "world/hand/palm", rr.Boxes3D(half_sizes=[halves[0]], colors=(90, 90, 95), fill_mode="solid"), static=True
-        )
-        rec.log(
-            "world/hand/finger",
-            rr.Boxes3D(half_sizes=[halves[1]], colors=(140, 140, 150), fill_mode="solid"),
-            static=True,
-        )
+        halves = self.hands.pad_half_sizes  # palm and finger, or the palm alone
+        for part, half, colour in zip(PADS, halves, ((90, 90, 95), (140, 140, 150)), strict=False):
+            rec.log(f"world/hand/{part}", rr.Boxes3D(half_sizes=[half], colors=colour, fill_mode="solid"), static=True)
 
     def _squares(self, obj, landmarks, cell: float) -> None:
         rec = self.rec
@@ -382,7 +378,7 @@ class Recorder:
         if name == "pose":
             pos = np.array([r[0] for r in rows])
             quat = _xyzw(np.array([r[1] for r in rows]))
-            for j, part in enumerate(("palm", "finger")):
+            for j, part in enumerate(PADS[: pos.shape[1]]):
                 cols = rr.Transform3D.columns(translation=pos[:, j], quaternion=quat[:, j])
                 rec.send_columns(f"world/hand/{part}", indexes=index, columns=cols)
         elif name == "events":

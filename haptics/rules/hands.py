@@ -195,9 +195,17 @@ class UnarticulatedRules:
     def start(self) -> HandState:
         return HandState(normal=(0, 0, 1), palm=self.obj.start_centre, heading=(1, 0, 0))
 
+    def _wall(self, s: HandState, d: Vec) -> bool:
+        """Whether a wall rises beside the palm's square on side ``d`` (a concave edge)."""
+        return self.obj.inside(add(s.palm, d, 2)) or self.obj.on_face(neg(d), add(add(s.palm, d), s.normal))
+
     def step(self, s: HandState, action: int) -> HandState | None:
         if action in (act.ROTATE_CW, act.ROTATE_CCW):
             right = _right(s)
+            # In a slot one cell wide (walls on two opposite sides: a polycube's notch) the pad
+            # cannot turn: its diagonal is longer than the cell.
+            if any(self._wall(s, d) and self._wall(s, neg(d)) for d in (s.heading, right)):
+                return None
             return dataclasses.replace(s, heading=right if action == act.ROTATE_CW else neg(right))
         if action not in (act.FORWARD, act.BACK, act.LEFT, act.RIGHT):
             raise ValueError(f"action index {action} out of range 0..{len(self.actions) - 1}")
@@ -205,7 +213,7 @@ class UnarticulatedRules:
         ahead = add(s.palm, d, 2)
         if self.obj.on_face(s.normal, ahead):
             return dataclasses.replace(s, palm=ahead)
-        if self.obj.inside(ahead) or self.obj.on_face(neg(d), add(add(s.palm, d), s.normal)):
+        if self._wall(s, d):
             return None  # a wall rises ahead (a concave edge): the palm is stopped
         # Over the edge: rotate palm, normal and heading a quarter turn about the edge.
         over = add(add(s.palm, d), neg(s.normal))

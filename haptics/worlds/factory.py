@@ -21,6 +21,7 @@ from haptics.objects.parse import parse_object
 from haptics.objects.patches import PatchedMesh
 from haptics.objects.repair import DEFAULT_LEVEL
 from haptics.physics.compile import physics_table
+from haptics.physics.palm import PHYSICAL_HANDS as physical_hands_of
 from haptics.physics.placement import Placement
 from haptics.rules.hands import HANDS
 from haptics.worlds.physical import FRAMES, CurvedWorld, MuJoCoWorld
@@ -28,8 +29,11 @@ from haptics.worlds.table import TableWorld, reference_world
 
 WORLDS = ("reference", "table", "mujoco")
 """World names: the exact rules, a physics-checked table, live MuJoCo physics."""
-PHYSICAL_HANDS = ("articulated",)
-"""Hands the physical worlds (``table``, ``mujoco``) have."""
+PHYSICAL_HANDS = tuple(physical_hands_of)
+"""Hands the physical worlds (``table``, ``mujoco``) have on boxes and polycubes (a curved object
+has the palm/finger hand only: ``CURVED_HANDS``)."""
+CURVED_HANDS = ("articulated",)
+"""Hands that follow a curved surface (``haptics.physics.surface``)."""
 
 
 class BadWorld(ValueError):
@@ -108,6 +112,11 @@ class WorldFactory:
                 f"the {self.obj.name} object is curved: there are no reference rules or tables for it, "
                 f"so it has the mujoco world only, not {spec.world!r} (give --world mujoco)"
             )
+        if isinstance(self.obj, PatchedMesh) and spec.hand not in CURVED_HANDS:
+            raise BadWorld(
+                f"the {self.obj.name} object is curved: only the {' and '.join(CURVED_HANDS)} hand follows a curved "
+                f"surface, not the {spec.hand} one"
+            )
         p = self.obj.n_locations
         if spec.landmarks == "all":
             self.landmarks = p
@@ -130,9 +139,9 @@ class WorldFactory:
         if isinstance(obj, PatchedMesh):
             return CurvedWorld(obj, landmarks, placement=spec.placement, frame=spec.frame)
         if spec.world == "mujoco":
-            return MuJoCoWorld(obj, landmarks, placement=spec.placement, frame=spec.frame)
+            return MuJoCoWorld(obj, landmarks, placement=spec.placement, frame=spec.frame, hand=spec.hand)
         if spec.world == "table":
-            table, _ = physics_table(obj, log=self.log)
+            table, _ = physics_table(obj, log=self.log, hand=spec.hand)
             return TableWorld(obj, table, landmarks)
         return reference_world(obj, spec.hand, landmarks)
 

@@ -17,10 +17,11 @@ from haptics.interface import Percept, Start
 from haptics.objects.box import BadObject, Box
 from haptics.objects.patches import PatchedMesh
 from haptics.physics.hands import Outcome, PhysicalHands, PhysicsConfig, PhysicsStats
+from haptics.physics.palm import physical_hands
 from haptics.physics.placement import Placement
 from haptics.physics.surface import SurfaceHands
 from haptics.rules import actions as act
-from haptics.rules.hands import ArticulatedRules
+from haptics.rules.hands import rules_for
 from haptics.rules.table import compile_rules
 from haptics.worlds.base import BoxWorld, HandsWorld
 
@@ -31,7 +32,8 @@ WORLD_CELLS = 20
 """The world-frame position code: per axis, which of 20 cells (of 5 cm, centred on the
 origin: +-0.5 m) the palm's centre is in, one-hot (60 bits)."""
 STATE_BITS = 3
-"""The state part of x(t) before the landmark bits: bent, palm contact, finger contact."""
+"""The state part of x(t) before the landmark bits: bent, palm contact, finger contact (the
+palm-only hand: its palm contact alone)."""
 PLACE_TRIES = 20
 """Patches tried at a curved object's reset before giving up on a hand that rests nowhere; and
 dead ends in a row (placements from which no action was allowed) before giving up on the object."""
@@ -94,8 +96,8 @@ class _Physical:
 
 
 class MuJoCoWorld(_Physical, BoxWorld):
-    """A batch of physical palm/finger hands on a box or polycube; implements
-    ``haptics.interface.World`` (and ``Snapshots``)."""
+    """A batch of physical hands (palm/finger, or the ``unarticulated`` palm alone) on a box or
+    polycube; implements ``haptics.interface.World`` (and ``Snapshots``)."""
 
     def __init__(
         self,
@@ -104,10 +106,13 @@ class MuJoCoWorld(_Physical, BoxWorld):
         config: PhysicsConfig | None = None,
         placement: Placement | None = None,
         frame: str = "object",
+        hand: str = "articulated",
     ):
         world_frame_bits(frame)
-        BoxWorld.__init__(self, obj, landmarks, compile_rules(ArticulatedRules(obj)), state_bits=STATE_BITS)
-        self._physical(PhysicalHands(obj, [lm.tolist() for lm in self._landmarks], config, placement), frame)
+        rules = compile_rules(rules_for(hand, obj))
+        BoxWorld.__init__(self, obj, landmarks, rules, state_bits=STATE_BITS if rules.bent is not None else 1)
+        hands = physical_hands(hand)(obj, [lm.tolist() for lm in self._landmarks], config, placement)
+        self._physical(hands, frame)
 
     def reset(
         self, start: Start, rngs: Sequence[np.random.Generator] | None = None, rows: np.ndarray | None = None
@@ -196,9 +201,9 @@ def percept(
         allowed[b] = True
         if out.slip >= 0:
             x[b, out.slip] = 1.0
-        x[b, a] = out.bent
-        x[b, a + 1 : a + 3] = out.contacts
-        x[b, [a + 3 + j for j in out.landmarks]] = 1.0
+        bits = ([] if out.bent is None else [out.bent]) + list(out.contacts)  # the palm-only hand: no bent bit
+        x[b, a : a + len(bits)] = bits
+        x[b, [a + len(bits) + j for j in out.landmarks]] = 1.0
         if frame == "world":
             cells = np.clip(np.floor(out.palm_position / cell).astype(int) + WORLD_CELLS // 2, 0, WORLD_CELLS - 1)
             x[b, input_size - 3 * WORLD_CELLS + np.arange(3) * WORLD_CELLS + cells] = 1.0

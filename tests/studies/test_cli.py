@@ -30,8 +30,6 @@ def subprocess_haptics(*args: str) -> subprocess.CompletedProcess:
         (["explore", "--hand", "tentacle"], "invalid choice"),
         (["explore", "--world", "dream"], "unknown world"),
         (["graph", "--object", "1x0x1"], "positive integers"),
-        (["explore", "--world", "mujoco", "--hand", "unarticulated"], "articulated hand only"),
-        (["check-physics", "--hand", "unarticulated"], "articulated hand only"),
         (["compile", "--object", "2x0x1"], "positive integers"),
         (["compile", "--runs", "0"], "at least 1"),
         (["explore", "--object-pose", "random", "--steps", "10"], "mujoco world"),

@@ -32,6 +32,7 @@ CONFIGS = [
     {"world": "reference", "hand": "unarticulated"},
     {"world": "table", "landmarks": 4},
     {"world": "mujoco"},
+    {"world": "mujoco", "hand": "unarticulated", "landmarks": 4},
     {"world": "reference", "observation": "msom", "landmarks": 4, "representation_epochs": 3},
     {"world": "reference", "observation": "msom", "learner": "hopfield", "representation_epochs": 3},
 ]
@@ -190,7 +191,6 @@ def test_bad_arguments_name_the_problem():
     for kwargs, needle in (
         ({"world": "moon"}, "unknown world"),
         ({"object": "sphere"}, "unknown object"),
-        ({"world": "table", "hand": "unarticulated"}, "hand only"),
         ({"observation": "pixels"}, "unknown observation"),
         ({"landmarks": 99}, "more than the 24 locations"),
     ):

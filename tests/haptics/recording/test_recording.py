@@ -126,6 +126,13 @@ def test_reference_reach_and_check_physics_recordings(tmp_path):
     assert rows["/check/log"] == rows["/check/agrees"] == 25
     assert rows["/slip/events"] == 25
 
+    palm = tmp_path / "palm.rrd"  # the palm-only hand: a palm and no finger
+    args = ["check-physics", "--hand", "unarticulated", "--object", "1x1x1", "--walk", "25", "--quiet"]
+    assert main([*args, "--record", str(palm)]) == 0
+    rows, _ = rows_of(palm)
+    assert rows["/check/agrees"] == rows["/slip/events"] == 25
+    assert rows["/world/hand/palm"] > 25 and "/world/hand/finger" not in rows
+
 
 def test_a_second_run_replaces_the_file_and_never_mixes(tmp_path):
     rrd = tmp_path / "run.rrd"

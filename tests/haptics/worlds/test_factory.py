@@ -13,8 +13,6 @@ from haptics.worlds import BadWorld, MuJoCoWorld, TableWorld, WorldFactory, Worl
     [
         (WorldSpec(world="moon"), "unknown world 'moon'; worlds are reference, table, mujoco"),
         (WorldSpec(hand="tentacle"), "unknown hand 'tentacle'"),
-        (WorldSpec(world="table", hand="unarticulated"), "the table world has the articulated hand only"),
-        (WorldSpec(world="mujoco", hand="unarticulated"), "the mujoco world has the articulated hand only"),
         (WorldSpec(frame="sky"), "unknown frame 'sky'"),
         (WorldSpec(frame="world"), "the world frame needs the mujoco world"),
         (WorldSpec(placement=Placement()), "an object pose needs the mujoco world"),
@@ -26,6 +24,11 @@ from haptics.worlds import BadWorld, MuJoCoWorld, TableWorld, WorldFactory, Worl
 def test_an_impossible_world_is_refused_by_name(spec, needle):
     with pytest.raises(BadWorld, match=needle):
         WorldFactory(spec)
+
+
+def test_the_palm_only_hand_is_refused_on_a_curved_object_by_name(sphere):
+    with pytest.raises(BadWorld, match="only the articulated hand follows a curved surface, not the unarticulated"):
+        WorldFactory(WorldSpec(world="mujoco", hand="unarticulated"), obj=sphere)
 
 
 def test_an_unknown_object_is_the_objects_error():
