@@ -7,6 +7,7 @@ ratio says how much of the time is physics, not Python. Then the same batch of h
 with one thread and with one per core (``--threads``), and the two runs' final physics states
 are compared bit for bit. Usage:
     python scripts/bench_physics.py [--actions N] [--batch 1 32] [--threads N] [--object cube]
+        [--hand articulated|unarticulated]
 """
 
 from __future__ import annotations
@@ -23,7 +24,8 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 from haptics.objects import parse_object
 from haptics.physics import PhysicalHands
 from haptics.physics.hands import cores
-from haptics.rules import ArticulatedRules
+from haptics.physics.palm import physical_hands
+from haptics.rules import rules_for
 
 
 def raw_step_seconds(hands: PhysicalHands, steps: int = 20_000) -> float:
@@ -43,42 +45,47 @@ def main() -> None:
     parser.add_argument("--batch", type=int, nargs="+", default=[1, 32], help="hands stepped together")
     parser.add_argument("--threads", type=int, default=cores(), help="threads of the parallel run (default: cores)")
     parser.add_argument("--object", default="cube")
+    parser.add_argument("--hand", default="articulated", choices=("articulated", "unarticulated"))
     args = parser.parse_args()
     obj = parse_object(args.object)
     for batch in args.batch:
-        bench(obj, batch, max(1, args.actions // batch))
+        bench(obj, batch, max(1, args.actions // batch), args.hand)
     batch = max(args.batch)
     actions = max(1, args.actions // batch)
     print(f"physics {obj.name}, {batch} hands x {actions} actions: 1 thread against {args.threads}")
-    one_rate, one_state = run(obj, batch, actions, threads=1)
-    many_rate, many_state = run(obj, batch, actions, threads=args.threads)
+    one_rate, one_state = run(obj, batch, actions, 1, args.hand)
+    many_rate, many_state = run(obj, batch, actions, args.threads, args.hand)
     print(f"  1 thread             {one_rate:8.0f} actions/s")
     print(f"  {args.threads} threads            {many_rate:8.0f} actions/s")
     print(f"  ratio {args.threads} threads / 1: {many_rate / one_rate:.2f}")
     print(f"  final physics states equal to the bit: {np.array_equal(one_state, many_state)}")
 
 
-def run(obj, batch: int, actions: int, threads: int) -> tuple[float, np.ndarray]:
-    """Actions per second of ``batch`` hands taking ``actions`` random actions each, and their final states."""
-    rules = ArticulatedRules(obj)
-    hands = PhysicalHands(obj, [()] * batch, threads=threads)
+def _hands(obj, batch: int, threads: int, hand: str) -> tuple[PhysicalHands, int]:
+    """``batch`` hands of the named ``hand`` placed at the RL start, and their number of actions."""
+    rules = rules_for(hand, obj)
+    hands = physical_hands(hand)(obj, [()] * batch, threads=threads)
     hands.place([rules.start()] * batch)
+    return hands, len(rules.actions)
+
+
+def run(obj, batch: int, actions: int, threads: int, hand: str = "articulated") -> tuple[float, np.ndarray]:
+    """Actions per second of ``batch`` hands taking ``actions`` random actions each, and their final states."""
+    hands, n_actions = _hands(obj, batch, threads, hand)
     rng = np.random.default_rng(0)
     start = time.perf_counter()
     for _ in range(actions):
-        hands.act(rng.integers(10, size=batch))
+        hands.act(rng.integers(n_actions, size=batch))
     return actions * batch / (time.perf_counter() - start), hands.state.copy()
 
 
-def bench(obj, batch: int, actions: int) -> None:
-    rules = ArticulatedRules(obj)
-    hands = PhysicalHands(obj, [()] * batch, threads=1)
-    hands.place([rules.start()] * batch)
+def bench(obj, batch: int, actions: int, hand: str = "articulated") -> None:
+    hands, n_actions = _hands(obj, batch, 1, hand)
     rng = np.random.default_rng(0)
     steps0 = hands.stats.physics_steps
     start = time.perf_counter()
     for _ in range(actions):
-        hands.act(rng.integers(10, size=batch))
+        hands.act(rng.integers(n_actions, size=batch))
     wall = time.perf_counter() - start
     n = actions * batch
     steps_per_action = (hands.stats.physics_steps - steps0) / n
@@ -86,7 +93,7 @@ def bench(obj, batch: int, actions: int) -> None:
     bound = 1.0 / (steps_per_action * t_step)
     rate = n / wall
     s = hands.stats
-    print(f"physics {obj.name}, {batch} hand(s) x {actions} uniformly random actions, one core")
+    print(f"physics {obj.name}, {batch} {hand} hand(s) x {actions} uniformly random actions, one core")
     shares = f"allowed {s.allowed / s.actions:.2f}, blocked {s.blocked / s.actions:.2f}"
     print(f"  {shares}, lost contact {s.lost_contact / s.actions:.2f}, faults {s.faults}")
     print(f"  physics steps per action {steps_per_action:.1f}; raw mj_step {t_step * 1e6:.1f} us")

@@ -1,11 +1,13 @@
 """The physical hand in MuJoCo: the scene (``assets/mjcf/``), each action as a servo motion,
-outcomes and slip events read from sensors, the object's pose, the hand on curved surfaces, and
-the physics checked against the rules and compiled into tables (docs/model.md section 8)."""
+outcomes and slip events read from sensors, the object's pose, the hand on curved surfaces, the
+palm-only hand, and the physics checked against the rules and compiled into tables
+(docs/model.md section 8)."""
 
 from haptics.physics.check import check_pairs, check_physics, check_walk
 from haptics.physics.compile import BadTable, compile_physics, load_table, physics_table, save_table
 from haptics.physics.hands import HandTooLarge, Outcome, PhysicalHands, PhysicsConfig, PhysicsStats
 from haptics.physics.motion import MotionConfig, Pose
+from haptics.physics.palm import PalmHands, physical_hands
 from haptics.physics.placement import Placement
 from haptics.physics.scene import HAND_XML, BadScene, SceneConfig, build_model
 from haptics.physics.slip import NONE, SlipConfig, classify
@@ -19,6 +21,7 @@ __all__ = [
     "HandTooLarge",
     "MotionConfig",
     "Outcome",
+    "PalmHands",
     "PhysicalHands",
     "PhysicsConfig",
     "PhysicsStats",
@@ -34,6 +37,7 @@ __all__ = [
     "classify",
     "compile_physics",
     "load_table",
+    "physical_hands",
     "physics_table",
     "save_table",
 ]

@@ -42,6 +42,12 @@ def script(name: str, *args: str) -> str:
             "ratio measured / bound",
             marks=pytest.mark.mujoco,
         ),
+        pytest.param(
+            "bench_physics.py",
+            ["--actions", "12", "--batch", "1", "3", "--hand", "unarticulated"],
+            "final physics states equal to the bit: True",
+            marks=pytest.mark.mujoco,
+        ),
         (
             "bench_reach.py",
             ["--seeds", "3", "--epochs", "4", "--torch-epochs", "2", "--naive-seeds", "1"],
@@ -74,6 +80,14 @@ def script(name: str, *args: str) -> str:
 )
 def test_benchmarks_and_studies_run(name, args, needle):
     assert needle in script(name, *args)
+
+
+@pytest.mark.mujoco
+def test_the_palm_roll_figure_shows_a_roll_over_the_edge_and_none_on_the_face(tmp_path):
+    out = script("palm_roll.py", "--figure", str(tmp_path / "palm_roll.png"))
+    assert "on the face: rolled False, felt as forward, pitch 0.0 deg" in out
+    assert "over the edge: rolled True, felt as forward, pitch 90.0 deg" in out
+    assert (tmp_path / "palm_roll.png").stat().st_size > 10_000
 
 
 def test_summarize_and_plot_explore_results(tmp_path):

@@ -4,7 +4,7 @@ skin, its slip signature, its tables and its world, each against the palm-only r
 import numpy as np
 import pytest
 
-from haptics.objects import draw_landmarks, parse_object
+from haptics.objects import parse_object
 from haptics.objects.polycube import Polycube
 from haptics.physics import SlipConfig, check_pairs, check_walk
 from haptics.physics.compile import BadTable, compile_physics, load_table, save_table
@@ -14,7 +14,6 @@ from haptics.physics.slip import NONE, SlipFeatures, classify_palm
 from haptics.rules import actions as act
 from haptics.rules.hands import UnarticulatedRules
 from haptics.rules.table import compile_rules
-from haptics.worlds import MuJoCoWorld, reference_world
 
 pytestmark = pytest.mark.mujoco
 
@@ -130,21 +129,3 @@ def test_the_palm_only_table_is_its_rules_and_loads_only_as_the_palm_only_hands(
     assert loaded.bent is None
     with pytest.raises(BadTable, match="unarticulated hand\\), not the 2x2x2 object with the articulated hand"):
         load_table(path, CUBE)
-
-
-def test_the_physical_palm_feels_what_the_reference_palm_feels():
-    """The same actions from the same start: the MuJoCo world's x(t) (slip events, the palm's
-    touch bit, landmarks) equals the rules' to the bit."""
-    rng = np.random.default_rng(0)
-    landmarks = [draw_landmarks(CUBE.n_locations, 4, np.random.default_rng(s)) for s in range(2)]
-    physical = MuJoCoWorld(CUBE, landmarks, hand="unarticulated")
-    reference = reference_world(CUBE, "unarticulated", landmarks)
-    assert physical.input_size == reference.input_size == 6 + 1 + 4
-    for world in (physical, reference):
-        world.reset("rl")
-    for _ in range(40):
-        a = rng.integers(6, size=2)
-        got, want = physical.step(a), reference.step(a)
-        np.testing.assert_array_equal(got.allowed, want.allowed)
-        np.testing.assert_array_equal(got.x, want.x)
-        np.testing.assert_array_equal(physical.locations(), reference.locations())

@@ -12,14 +12,17 @@ pytestmark = pytest.mark.mujoco
 CUBOID = parse_object("cuboid")
 
 
-def test_percepts_match_the_reference_world_step_by_step():
+@pytest.mark.parametrize(("hand", "steps"), [("articulated", 400), ("unarticulated", 150)])
+def test_percepts_match_the_reference_world_step_by_step(hand, steps):
+    """The palm-only hand: its slip events, its one touch bit and the landmarks, as the rules have them."""
     landmarks = [draw_landmarks(22, 6, np.random.default_rng(s)) for s in range(2)]
-    ref, phy = reference_world(CUBOID, "articulated", landmarks), MuJoCoWorld(CUBOID, landmarks)
+    ref, phy = reference_world(CUBOID, hand, landmarks), MuJoCoWorld(CUBOID, landmarks, hand=hand)
+    assert ref.input_size == phy.input_size
     for w in (ref, phy):
         w.reset("random", [np.random.default_rng(7), np.random.default_rng(8)])
     rng = np.random.default_rng(0)
-    for _ in range(400):
-        a = rng.integers(10, size=2)
+    for _ in range(steps):
+        a = rng.integers(len(ref.action_names), size=2)
         p, q = ref.step(a), phy.step(a)
         np.testing.assert_array_equal(p.allowed, q.allowed)
         np.testing.assert_array_equal(p.x, q.x)
