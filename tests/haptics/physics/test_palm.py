@@ -30,10 +30,10 @@ def test_the_palm_only_scene_is_the_hand_without_its_finger():
     assert m.njnt == 1  # the palm's free joint, no hinge
 
 
-@pytest.mark.parametrize("obj", [CUBE, CUBOID], ids=lambda o: o.name)
-def test_the_palm_alone_agrees_with_its_rules_on_every_pair(obj):
-    result = check_pairs(obj, hand="unarticulated")
-    assert result.n == compile_rules(UnarticulatedRules(obj)).n_states * 6
+def test_the_palm_alone_agrees_with_its_rules_on_every_pair():
+    """The cuboid here; the cube's pairs in the table test below (twice, one start jittered)."""
+    result = check_pairs(CUBOID, hand="unarticulated")
+    assert result.n == compile_rules(UnarticulatedRules(CUBOID)).n_states * 6
     assert result.agree == result.n, result.disagreements[:3]
 
 
