@@ -15,7 +15,8 @@ Candidate settings can be tried without editing the repository: ``--set motion.f
 ``--hand-xml PATH`` (a modified copy of ``assets/mjcf/hand.xml``), and ``--check-pairs`` runs
 ``haptics.physics.check.check_pairs`` with the same settings. Usage:
     python scripts/contact_margin.py [--object cube|cuboid|XxYxZ|L|T|U|stairs ...] [--runs 10] [--seed 0]
-        [--all-jittered] [--set motion.finger_bias=0.01 ...] [--hand-xml /tmp/hand.xml] [--check-pairs]
+        [--hand articulated|unarticulated] [--all-jittered] [--set motion.finger_bias=0.01 ...]
+        [--hand-xml /tmp/hand.xml] [--check-pairs]
         [--json OUT]
 """
 
@@ -36,8 +37,9 @@ import numpy as np
 from haptics.objects import Polycube, parse_object
 from haptics.physics import scene as scene_module
 from haptics.physics.check import check_pairs
-from haptics.physics.hands import PhysicalHands, PhysicsConfig
-from haptics.rules import ArticulatedRules, compile_rules
+from haptics.physics.hands import PhysicsConfig
+from haptics.physics.palm import physical_hands
+from haptics.rules import compile_rules, rules_for
 
 POLYCUBES = {
     "L": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (0, 0, 1), (0, 0, 2)],
@@ -79,15 +81,18 @@ def use_hand_xml(path: str | None) -> None:
         scene_module.HAND_XML = Path(path).resolve()
 
 
-def margins(obj, runs: int, seed: int, config: PhysicsConfig, all_jittered: bool = False, log=print) -> dict:
-    """Place every reachable state ``runs`` times: disagreements with the rules and touch margins."""
-    table = compile_rules(ArticulatedRules(obj))
+def margins(
+    obj, runs: int, seed: int, config: PhysicsConfig, all_jittered: bool = False, log=print, hand: str = "articulated"
+) -> dict:
+    """Place every reachable state of the ``hand`` ``runs`` times: disagreements with the rules and
+    touch margins."""
+    table = compile_rules(rules_for(hand, obj))
     n_s = table.n_states
     every = tuple(range(obj.n_locations))  # landmark bit j is square j: the bits name the squares touched
-    hands = PhysicalHands(obj, [every] * n_s, config)
+    hands = physical_hands(hand)(obj, [every] * n_s, config)
     threshold = config.motion.touch_threshold
     rng = np.random.default_rng(seed)
-    forces = np.zeros((runs, n_s, 2))
+    forces = np.zeros((runs, n_s, hands.n_pads))
     settled = np.zeros((runs, n_s, 3))
     disagreements = []
     started = time.perf_counter()
@@ -99,10 +104,10 @@ def margins(obj, runs: int, seed: int, config: PhysicsConfig, all_jittered: bool
         for s, o in enumerate(obs):
             want = {
                 "contacts": [int(x) for x in table.contacts[s]],
-                "bent": int(table.bent[s]),
+                "bent": None if table.bent is None else int(table.bent[s]),
                 "landmarks": sorted(int(x) for x in table.touched[s] if x >= 0),
             }
-            got = {"contacts": [int(x) for x in o.contacts], "bent": int(o.bent), "landmarks": list(o.landmarks)}
+            got = {"contacts": [int(x) for x in o.contacts], "bent": o.bent, "landmarks": list(o.landmarks)}
             bad = [k for k in BITS if want[k] != got[k]]
             if bad:
                 disagreements.append(
@@ -125,7 +130,7 @@ def margins(obj, runs: int, seed: int, config: PhysicsConfig, all_jittered: bool
     should = np.broadcast_to(table.contacts[None].astype(bool), forces.shape)
     ratio = forces / threshold
     pads = {}
-    for j, pad in enumerate(PADS):
+    for j, pad in enumerate(PADS[: hands.n_pads]):
         on, off = should[..., j], ~should[..., j]
         r = ratio[..., j]
         entry = {
@@ -150,6 +155,7 @@ def margins(obj, runs: int, seed: int, config: PhysicsConfig, all_jittered: bool
         by_state[x["state"]] += [b for b in x["bits"] if b not in by_state[x["state"]]]
     return {
         "object": obj.name,
+        "hand": hand,
         "states": n_s,
         "runs": runs,
         "seed": seed,
@@ -166,8 +172,8 @@ def margins(obj, runs: int, seed: int, config: PhysicsConfig, all_jittered: bool
     }
 
 
-def pairs(obj, config: PhysicsConfig) -> dict:
-    result = check_pairs(obj, config)
+def pairs(obj, config: PhysicsConfig, hand: str = "articulated") -> dict:
+    result = check_pairs(obj, config, hand=hand)
     kinds: dict[str, int] = {}
     for dis in result.disagreements:
         kinds[dis.action] = kinds.get(dis.action, 0) + 1
@@ -182,7 +188,7 @@ def pairs(obj, config: PhysicsConfig) -> dict:
 
 def report(r: dict) -> None:
     """Print one object's result."""
-    head = f"{r['name']} = {r['object']} ({r['states']} states, {r['placements']} placements"
+    head = f"{r['name']} = {r['object']}, {r['hand']} hand ({r['states']} states, {r['placements']} placements"
     print(f"{head}, seed {r['seed']}, run 0 {r['run0']}):")
     by_bit = ", ".join(f"{b} {n}" for b, n in r["disagreeing_by_bit"].items())
     print(f"  placements disagreeing: {r['disagreeing_placements']} of {r['placements']} (by bit: {by_bit})")
@@ -225,6 +231,7 @@ def main(argv: list[str] | None = None) -> int:
         metavar="KEY=VALUE",
         help="a PhysicsConfig setting, e.g. motion.finger_bias=0.01 (repeatable)",
     )
+    parser.add_argument("--hand", default="articulated", choices=("articulated", "unarticulated"))
     parser.add_argument("--hand-xml", help="a modified copy of assets/mjcf/hand.xml to build the scenes from")
     parser.add_argument("--check-pairs", action="store_true", help="also run check_pairs with these settings")
     parser.add_argument("--json", type=Path, metavar="OUT", help="write the full result as JSON")
@@ -238,12 +245,12 @@ def main(argv: list[str] | None = None) -> int:
     for name in args.object or ["cube", "cuboid"]:
         obj = make_object(name)
         log(f"{name}: placing every state {args.runs} times ({', '.join(args.set) or 'default settings'})")
-        r = margins(obj, args.runs, args.seed, config, args.all_jittered, log)
+        r = margins(obj, args.runs, args.seed, config, args.all_jittered, log, args.hand)
         r["name"], r["settings"] = name, args.set
         r["hand_xml"] = args.hand_xml
         if args.check_pairs:
             log(f"{name}: check_pairs")
-            r["check_pairs"] = pairs(obj, config)
+            r["check_pairs"] = pairs(obj, config, args.hand)
         results.append(r)
         report(r)
     if args.json:

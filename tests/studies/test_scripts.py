@@ -71,6 +71,12 @@ def script(name: str, *args: str) -> str:
             marks=pytest.mark.mujoco,
         ),
         pytest.param(
+            "contact_margin.py",
+            ["--object", "cube", "--runs", "2", "--hand", "unarticulated"],
+            "placements disagreeing: 0 of 192",
+            marks=pytest.mark.mujoco,
+        ),
+        pytest.param(
             "surface_following.py",
             ["--objects", "sphere", "--steps", "3", "--batch", "2"],
             "within 0.2 cell of one cell along the surface",
