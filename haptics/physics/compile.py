@@ -23,7 +23,7 @@ from haptics.files import atomic_write, cache_dir
 from haptics.objects.box import Box
 from haptics.physics.hands import PhysicsConfig
 from haptics.physics.palm import physical_hands
-from haptics.physics.scene import HAND_XML
+from haptics.physics.scene import HAND_XML, PALM_SKIN_CONTACTS
 from haptics.physics.slip import NONE
 from haptics.rules.hands import HandState, rules_for
 from haptics.rules.table import REFUSED, TransitionTable, compile_rules
@@ -46,6 +46,7 @@ def provenance(obj: Box, config: PhysicsConfig, runs: int, seed: int, hand: str 
         "seed": seed,
         "physics": dataclasses.asdict(config),
         "hand_xml_sha256": hashlib.sha256(HAND_XML.read_bytes()).hexdigest(),
+        **({"palm_skin_contacts": PALM_SKIN_CONTACTS} if hand == "unarticulated" else {}),
         "mujoco": mujoco.__version__,
     }
 

@@ -114,6 +114,11 @@ def polycube_mesh(cube: Polycube, cell: float) -> trimesh.Trimesh:
 
 FINGER_PARTS = {"sensor": ("finger_touch", "finger_vel", "finger_gyro", "bend"), "actuator": ("bend",)}
 """What the hand's finger brings besides its body (and the hinge, joint and geom in it)."""
+PALM_SKIN_CONTACTS = 8
+"""Contacts the palm-only hand's skin reports (``palm_contact``; the palm/finger hand's: 4). Its
+reflex asks how far ahead the contacts reach: a pad straddling the seam between two cells'
+collision boxes of a polycube touches each with up to 4, and the 4 strongest could all lie on
+the box behind (a false edge, measured: a roll into the T's stem in 5 of 10 000 walk actions)."""
 
 
 def hand_spec(finger: bool = True) -> mujoco.MjSpec:
@@ -127,6 +132,7 @@ def hand_spec(finger: bool = True) -> mujoco.MjSpec:
         for name in FINGER_PARTS["actuator"]:
             spec.delete(spec.actuator(name))
         spec.delete(spec.body("finger"))
+        spec.sensor("palm_contact").intprm[2] = PALM_SKIN_CONTACTS  # intprm: data, reduce, num
     return spec
 
 

@@ -9,7 +9,7 @@ from haptics.objects.polycube import Polycube
 from haptics.physics import SlipConfig, check_pairs, check_walk
 from haptics.physics.compile import BadTable, compile_physics, load_table, save_table
 from haptics.physics.palm import PalmHands
-from haptics.physics.scene import CONTACT_DATA, SceneConfig, build_model
+from haptics.physics.scene import CONTACT_DATA, PALM_SKIN_CONTACTS, SceneConfig, build_model
 from haptics.physics.slip import NONE, SlipFeatures, classify_palm
 from haptics.rules import actions as act
 from haptics.rules.hands import UnarticulatedRules
@@ -28,6 +28,7 @@ def test_the_palm_only_scene_is_the_hand_without_its_finger():
     assert names("actuator", m.nu) == {f"hand/{axis}" for axis in ("x", "y", "z", "rx", "ry", "rz")}
     assert "hand/finger_touch" not in names("sensor", m.nsensor) and "hand/palm_contact" in names("sensor", m.nsensor)
     assert m.njnt == 1  # the palm's free joint, no hinge
+    assert m.sensor_dim[m.sensor("hand/palm_contact").id] == PALM_SKIN_CONTACTS * CONTACT_DATA
 
 
 def test_the_palm_alone_agrees_with_its_rules_on_every_pair():
@@ -74,7 +75,9 @@ def test_the_skin_feels_an_edge_when_no_contact_reaches_ahead_of_the_pads_centre
     cell = SceneConfig().cell
     anchor = np.array([[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]])
     forward = np.array([[1.0, 0.0, 0.0]])
-    for ahead, edge in (([-0.0225, 0.0225], False), ([-0.0225, 0.0009], True), ([], False)):
+    straddling = [-0.0225, -0.0225, -0.01, -0.01, 0.02, 0.02]  # a pad over the seam of two boxes: 4 behind, 2 ahead
+    cases = (([-0.0225, 0.0225], False), ([-0.0225, 0.0009], True), ([], False), (straddling, False))
+    for ahead, edge in cases:
         hands, row = _skin(ahead, cell)
         assert hands.edge_ahead(row, anchor, forward)[0] == edge, ahead
     # The anchor turned a quarter turn clockwise about its normal: its left is the world's +x,
