@@ -32,8 +32,7 @@ from haptics.objects import parse_object
 from haptics.physics import surface as sf
 from haptics.physics.check import Agreement, _expected, _got
 from haptics.physics.hands import PhysicalHands
-from haptics.physics.scene import CONTACT_DATA, compliant
-from haptics.rules import actions as act
+from haptics.physics.motion import quat_matrices
 from haptics.rules.hands import ArticulatedRules
 from haptics.rules.table import compile_rules
 
@@ -47,18 +46,7 @@ class BoxSurfaceHands(sf.SurfaceHands):
 
     def __init__(self, obj, landmarks, sensed: bool):
         PhysicalHands.__init__(self, obj, landmarks)  # the box's scene, sensors and labels
-        soft = self.config.scene.compliance
-        self._sliding = [compliant(m, soft, tilt=False) for m in self.models]
-        self._lying = [compliant(m, soft) for m in self.models]
-        self._deeper = soft.press - self.config.motion.press
-        self._progress = progress = self._traj[act.FORWARD].pos[:, 0] / self.cell
-        n_move = int(np.searchsorted(progress, 1.0)) + 1
-        cuts = {int(np.searchsorted(progress, j / sf.WALK_CUTS)) for j in range(1, sf.WALK_CUTS)}
-        self._walk_cuts = sorted(cuts | {n_move})
-        self._walking = np.zeros(0, bool)
-        self._dt = self.config.scene.timestep
-        self._slots = self._s["palm_contact"]
-        self._n_slots = (self._slots.stop - self._slots.start) // CONTACT_DATA
+        self._controller()  # the curved controller's scenes and timing, without the mesh
         self.sensed = sensed
         self.in_air = np.zeros(len(self.models), bool)
         """Hands the experimenter puts down with the palm in the air (the first rule)."""
@@ -82,7 +70,7 @@ class BoxSurfaceHands(sf.SurfaceHands):
 
     def _on_plan_face(self, sensed, quats):
         force, _, normal, spread = self.sensed_surface(sensed)
-        commanded = sf._quat_matrix(quats)[:, :, 2]
+        commanded = quat_matrices(quats)[:, :, 2]
         aligned = np.einsum("kj,kj->k", normal, commanded) >= np.cos(DEADBAND)
         return (force > self.config.motion.touch_threshold) & (spread >= sf.FLAT_SPREAD * self.cell) & aligned
 

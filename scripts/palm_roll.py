@@ -22,7 +22,7 @@ import matplotlib.pyplot as plt
 
 from haptics.objects import parse_object
 from haptics.physics import PalmHands
-from haptics.physics.scene import CONTACT_DATA
+from haptics.physics.motion import quat_matrices
 from haptics.rules import actions as act
 from haptics.rules.hands import HandState
 
@@ -40,10 +40,10 @@ def traces(hands: PalmHands, state: HandState) -> dict[str, np.ndarray]:
     _, sensors = hands.readings
     s, dt, cell = hands._s, hands.config.scene.timestep, hands.cell
     rows = sensors[0]
-    slots = rows[:, s["palm_contact"]].reshape(len(rows), -1, CONTACT_DATA)
+    slots = hands.skin(rows[:, None])  # [steps, slots, data]
     # The reach along the pad's own heading, from its centre, as its frame sensors read them.
     centre, quat = rows[:, s["palm_pos"]], rows[:, s["palm_quat"]]
-    heading = np.stack([_quat_x(q) for q in quat])
+    heading = quat_matrices(quat)[:, :, 0]
     pressed = slots[:, :, 1] > 0
     ahead = np.einsum("kcj,kj->kc", slots[:, :, 4:7] - centre[:, None], heading)
     reach = np.where(pressed.any(axis=1), np.where(pressed, ahead, -np.inf).max(axis=1), np.nan) / cell
@@ -56,12 +56,6 @@ def traces(hands: PalmHands, state: HandState) -> dict[str, np.ndarray]:
         "rolled": bool(hands.rolled[0]),
         "slip": out.slip,
     }
-
-
-def _quat_x(q: np.ndarray) -> np.ndarray:
-    """The x axis of the frame of unit quaternion ``q`` (w, x, y, z)."""
-    w, x, y, z = q
-    return np.array([1 - 2 * (y * y + z * z), 2 * (x * y + w * z), 2 * (x * z - w * y)])
 
 
 def main() -> None:

@@ -30,7 +30,7 @@ from haptics.physics.motion import (
     trajectories,
 )
 from haptics.physics.placement import Placement
-from haptics.physics.scene import HAND_PREFIX, SceneConfig, build_model
+from haptics.physics.scene import CONTACT_DATA, HAND_PREFIX, SceneConfig, build_model
 from haptics.physics.slip import NONE, SlipConfig, SlipFeatures, classify, integrate
 from haptics.rules.hands import HandState
 
@@ -148,6 +148,9 @@ class PhysicalHands:
     from another hand's motion), so a hand's outcomes depend on nothing but its own history, and
     are the same to the bit for any number of threads and any batch it is in."""
 
+    FINGER = True
+    """Whether the hand has its finger (the scene's hand, its servos and its sensors)."""
+
     def __init__(
         self,
         obj: Box,
@@ -176,6 +179,8 @@ class PhysicalHands:
         self._hinge_index = self._s["bend"].start if finger else None
         pads = ("palm", "finger") if finger else ("palm",)
         self._touch_index = np.array([self._s[f"{pad}_touch"].start for pad in pads])
+        self._skin = self._s["palm_contact"]
+        self._skin_slots = (self._skin.stop - self._skin.start) // CONTACT_DATA
         self.cell = config.scene.cell
         self.pad_half = float(m.geom(HAND_PREFIX + "palm").size[2])
         pad_edge = 2 * float(m.geom(HAND_PREFIX + "palm").size[0])
@@ -248,9 +253,6 @@ class PhysicalHands:
         self._object_body = m.body("object").id
         if placement is not None:
             self.set_placement(placement)
-
-    FINGER = True
-    """Whether the hand has its finger (the scene's hand, its servos and its sensors)."""
 
     @property
     def batch_size(self) -> int:
@@ -481,12 +483,11 @@ class PhysicalHands:
         mc = self.config.motion
         e_pos, e_rot = self._pose_errors(idx, sensors, targets)
         e_pos = np.linalg.norm(e_pos, axis=-1).max(axis=-1) / self.cell
-        e_rot = e_rot.max(axis=-1)
-        if not self.FINGER:
-            return (e_pos > mc.blocked_position) | (e_rot > mc.blocked_rotation)
-        hinge = sensors[..., self._hinge_index]
-        e_hinge = np.abs(hinge - (hinge0[:, None] + targets[..., 6])).max(axis=-1)
-        return (e_pos > mc.blocked_position) | (e_rot > mc.blocked_rotation) | (e_hinge > mc.blocked_hinge)
+        blocked = (e_pos > mc.blocked_position) | (e_rot.max(axis=-1) > mc.blocked_rotation)
+        if self.FINGER:
+            e_hinge = np.abs(sensors[..., self._hinge_index] - (hinge0[:, None] + targets[..., 6])).max(axis=-1)
+            blocked |= e_hinge > mc.blocked_hinge
+        return blocked
 
     def _cuts(self) -> list[int]:
         """The physics steps, within an action, after which the controller reads its sensors
@@ -502,6 +503,13 @@ class PhysicalHands:
         of the steps so far and the physics state ``state`` ``[k, nstate]`` after it (of which the
         controller reads the hand's own joints only: proprioception). A box hand's motions are
         open loop: nothing changes."""
+
+    def skin(self, sensed: np.ndarray) -> np.ndarray:
+        """The palm's skin (the ``palm_contact`` sensor) over sensor rows ``sensed``
+        ``[k, t, nsensordata]``: every contact slot of every step, ``[k, t * slots, CONTACT_DATA]``
+        (found, force with the normal first, point, normal; zeros in an empty slot)."""
+        k, t = sensed.shape[:2]
+        return sensed[:, :, self._skin].reshape(k, t * self._skin_slots, CONTACT_DATA)
 
     def _classify(self, features: SlipFeatures) -> int:
         """The slip event of a motion's features (``haptics.physics.slip.classify``)."""

@@ -87,6 +87,24 @@ class Pose:
         return q
 
 
+DIRECTIONS = {act.FORWARD: (1, 0, 0), act.BACK: (-1, 0, 0), act.LEFT: (0, 1, 0), act.RIGHT: (0, -1, 0)}
+"""Each translation's direction in the pad's frame (x heading, y left)."""
+
+
+def quat_matrices(q: np.ndarray) -> np.ndarray:
+    """Rotation matrices ``[k, 3, 3]`` of unit quaternions ``[k, 4]`` (MuJoCo's w, x, y, z)."""
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1),
+        ],
+        axis=1,
+    )
+
+
 def _vec(v: Vec) -> np.ndarray:
     return np.array(v, dtype=np.float64)
 
@@ -164,8 +182,7 @@ def trajectories(config: MotionConfig, timestep: float, cell: float, hinge_point
         normal = np.tile(up, (len(s), 1))
         end_pos, end_rot, end_hinge = np.zeros(3), np.eye(3), 0.0
         if a in (act.FORWARD, act.BACK, act.LEFT, act.RIGHT):
-            d = {act.FORWARD: (1, 0, 0), act.BACK: (-1, 0, 0), act.LEFT: (0, 1, 0), act.RIGHT: (0, -1, 0)}[a]
-            d = np.array(d, dtype=np.float64) * cell
+            d = np.array(DIRECTIONS[a], dtype=np.float64) * cell
             pos, vel, end_pos = s[:, None] * d, ds[:, None] * d, d
         elif a in (act.ROTATE_CW, act.ROTATE_CCW):
             sign = -1.0 if a == act.ROTATE_CW else 1.0  # clockwise seen from outside: about -normal
@@ -229,10 +246,6 @@ def _axis_angle(axis: np.ndarray, theta: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * k + (1 - c) * (k @ k)
 
 
-PALM_DIRECTIONS = {act.FORWARD: (1, 0, 0), act.BACK: (-1, 0, 0), act.LEFT: (0, 1, 0), act.RIGHT: (0, -1, 0)}
-"""Each translation's direction in the pad's frame (x heading, y left)."""
-
-
 @dataclasses.dataclass(frozen=True)
 class PalmMotions:
     """The palm-only hand's six actions (``haptics.physics.palm``): ``straight[a]`` for each,
@@ -287,7 +300,7 @@ def palm_motions(config: MotionConfig, timestep: float, cell: float, pad_half: f
             end_rot = np.array([[0.0, -sign, 0.0], [sign, 0.0, 0.0], [0.0, 0.0, 1.0]])
             straight.append(trajectory(zeros3.copy(), np.tile(up, (n, 1)), rotvec, np.zeros(3), end_rot))
             continue
-        d = np.array(PALM_DIRECTIONS[a], dtype=np.float64)
+        d = np.array(DIRECTIONS[a], dtype=np.float64)
         second, _ = _min_jerk(n, n_feel, n_reach)
         pos = (first + second)[:, None] * half * d
         straight.append(trajectory(pos, np.tile(up, (n, 1)), zeros3.copy(), cell * d, np.eye(3)))

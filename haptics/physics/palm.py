@@ -20,9 +20,8 @@ import mujoco
 import numpy as np
 
 from haptics.physics.hands import PhysicalHands
-from haptics.physics.motion import PALM_DIRECTIONS as DIRECTIONS
-from haptics.physics.motion import Pose, Trajectory, compose, palm_motions
-from haptics.physics.scene import CONTACT_DATA, HAND_PREFIX
+from haptics.physics.motion import DIRECTIONS, Pose, Trajectory, compose, palm_motions, quat_matrices
+from haptics.physics.scene import HAND_PREFIX
 from haptics.physics.slip import SlipFeatures, classify_palm
 
 
@@ -33,18 +32,19 @@ class PalmHands(PhysicalHands):
 
     FINGER = False
 
-    def _trajectories(self, m: mujoco.MjModel) -> list[Trajectory]:
-        pad_half = float(m.geom(HAND_PREFIX + "palm").size[2])
-        self._motions = motions = palm_motions(self.config.motion, self.config.scene.timestep, self.cell, pad_half)
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        motions = self._motions
         self._rolled_ctrl = {a: self._servo_ctrl(t) for a, t in motions.rolled.items()}
         self._rolled_targets = {a: self._servo_targets(t) for a, t in motions.rolled.items()}
-        slots = self._s["palm_contact"]
-        self._slots = slots
-        self._n_slots = (slots.stop - slots.start) // CONTACT_DATA
-        self._pad_reach = float(m.geom(HAND_PREFIX + "palm").size[0])  # the pad's half edge
+        self._pad_reach = float(self.pad_half_sizes[0, 0])  # the pad's half edge
         self.rolled = np.zeros(0, bool)
         """Per hand of the last ``act``'s rows, whether it rolled over an edge."""
-        return motions.straight
+
+    def _trajectories(self, m: mujoco.MjModel) -> list[Trajectory]:
+        pad_half = float(m.geom(HAND_PREFIX + "palm").size[2])
+        self._motions = palm_motions(self.config.motion, self.config.scene.timestep, self.cell, pad_half)
+        return self._motions.straight
 
     def _plan(self, rows: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[Pose]]:
         self.rolled = np.zeros(len(rows), bool)
@@ -62,13 +62,9 @@ class PalmHands(PhysicalHands):
         travel ``directions`` ``[k, 3]`` (anchor frame) than ``edge_reach`` of its half edge ahead
         of the pad's commanded centre, half a cell along it; ``anchor`` ``[k, 7]`` is the anchor's
         pose (position, quaternion). Where nothing touches at all, no edge is felt."""
-        k, t = sensed.shape[:2]
-        slots = sensed[:, :, self._slots].reshape(k, t * self._n_slots, CONTACT_DATA)
+        slots = self.skin(sensed)
         pressed = slots[:, :, 1] > 0.0
-        rot = np.zeros((k, 9))
-        for i in range(k):
-            mujoco.mju_quat2Mat(rot[i], anchor[i, 3:7])
-        rel = np.einsum("kcj,kji->kci", slots[:, :, 4:7] - anchor[:, None, 0:3], rot.reshape(k, 3, 3))
+        rel = np.einsum("kcj,kji->kci", slots[:, :, 4:7] - anchor[:, None, 0:3], quat_matrices(anchor[:, 3:7]))
         ahead = np.einsum("kci,ki->kc", rel, directions) - self.cell / 2
         reach = np.where(pressed, ahead, -np.inf).max(axis=1)
         return pressed.any(axis=1) & (reach < self.config.motion.edge_reach * self._pad_reach)

@@ -29,9 +29,9 @@ from scipy.spatial.transform import Rotation
 
 from haptics.objects.patches import SHARP_ANGLE, PatchedMesh
 from haptics.physics.hands import CONTACT_TOLERANCE, PhysicalHands, PhysicsConfig
-from haptics.physics.motion import Pose
+from haptics.physics.motion import Pose, quat_matrices
 from haptics.physics.placement import Placement
-from haptics.physics.scene import CONTACT_DATA, compliant
+from haptics.physics.scene import compliant
 from haptics.rules import actions as act
 
 WALK_CUTS = 5
@@ -350,14 +350,7 @@ class SurfaceHands(PhysicalHands):
         threads: int | None = None,
     ):
         super().__init__(obj, landmarks, config, placement, threads)
-        soft = self.config.scene.compliance
-        sliding = {id(m): compliant(m, soft, tilt=False) for m in self.models}
-        lying = {id(m): compliant(m, soft) for m in self.models}
-        self._sliding = [sliding[id(m)] for m in self.models]
-        """Each hand's scene with the palm servo soft along the normal: its slides run in it."""
-        self._lying = [lying[id(m)] for m in self.models]
-        """... and soft in tilt too: the hold after a slide runs in it."""
-        self._deeper = soft.press - self.config.motion.press  # how much deeper a translation's servo presses
+        self._controller()
         smooth = obj.smooth.copy()
         smooth.apply_scale(self.cell)
         self._index = SurfaceIndex(smooth)
@@ -372,6 +365,17 @@ class SurfaceHands(PhysicalHands):
             down=MAX_DROP * self.cell,
         )
         """Where a pad put down rests on what MuJoCo collides (the parts, or the convex mesh)."""
+
+    def _controller(self) -> None:
+        """The controller's scenes and timing: what it needs besides the hands (and nothing of the mesh)."""
+        soft = self.config.scene.compliance
+        sliding = {id(m): compliant(m, soft, tilt=False) for m in self.models}
+        lying = {id(m): compliant(m, soft) for m in self.models}
+        self._sliding = [sliding[id(m)] for m in self.models]
+        """Each hand's scene with the palm servo soft along the normal: its slides run in it."""
+        self._lying = [lying[id(m)] for m in self.models]
+        """... and soft in tilt too: the hold after a slide runs in it."""
+        self._deeper = soft.press - self.config.motion.press  # how much deeper a translation's servo presses
         progress = self._traj[act.FORWARD].pos[:, 0] / self.cell  # min-jerk progress per step, 0 -> 1
         self._progress = progress
         n_move = int(np.searchsorted(progress, 1.0)) + 1  # steps of the move; a hold follows
@@ -380,9 +384,6 @@ class SurfaceHands(PhysicalHands):
         )
         self._walking = np.zeros(0, bool)
         self._dt = self.config.scene.timestep
-        slots = self._s["palm_contact"]
-        self._slots = slots
-        self._n_slots = (slots.stop - slots.start) // CONTACT_DATA
 
     # -- the experimenter and observers: the mesh ------------------------------------------------
 
@@ -453,8 +454,7 @@ class SurfaceHands(PhysicalHands):
         normal force ``[k]`` (N), the force-weighted contact point ``[k, 3]``, the unit normal of
         the surface pressing on it ``[k, 3]`` (world frame; zeros where nothing touches) and how
         far the pressure spreads about that point ``[k]`` (m, the force-weighted deviation)."""
-        k, t = sensed.shape[:2]
-        slots = sensed[:, :, self._slots].reshape(k, t * self._n_slots, CONTACT_DATA)
+        slots = self.skin(sensed)
         force = np.clip(slots[:, :, 1], 0.0, None)  # the normal component, in the contact frame
         total = force.sum(axis=1)
         safe = np.where(total > 0, total, 1.0)
@@ -463,14 +463,14 @@ class SurfaceHands(PhysicalHands):
         normal = -(force[:, :, None] * slots[:, :, 7:10]).sum(axis=1)  # the skin's normals point into the object
         length = np.linalg.norm(normal, axis=1)
         normal = normal / np.where(length > 0, length, 1.0)[:, None]
-        return total / t, point, normal, spread
+        return total / sensed.shape[1], point, normal, spread
 
     def _palm(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The palm's positions ``[k, 3]`` and rotation matrices ``[k, 3, 3]`` in the world, as its
         joints read them in physics ``states`` ``[k, nstate]`` (proprioception; a state vector is
         time, then the joints' positions)."""
         q = states[:, 1 + self._root : 1 + self._root + 7]
-        return q[:, :3].copy(), _quat_matrix(q[:, 3:])
+        return q[:, :3].copy(), quat_matrices(q[:, 3:])
 
     def _steer(
         self, live: np.ndarray, rows: np.ndarray, acts: np.ndarray, step: int, sensed: np.ndarray, state: np.ndarray
@@ -505,7 +505,7 @@ class SurfaceHands(PhysicalHands):
         goal = roll @ palm
         centre = c + np.einsum("kij,kj->ki", roll, site - c)
         # Where the servos aimed at the step before, in the world.
-        anchor = _quat_matrix(ctrl[idx, step - 1, 10:14])
+        anchor = quat_matrices(ctrl[idx, step - 1, 10:14])
         was = ctrl[idx, step - 1, 7:10] + np.einsum("kij,kj->ki", anchor, targets[idx, step - 1, 0:3])
         was_rot = anchor @ _rotvec_matrix(targets[idx, step - 1, 3:6])
         # How far the palm trails its command along the surface: kept, so that a stuck palm still
@@ -572,20 +572,6 @@ class SurfaceHands(PhysicalHands):
             e_pos[pressing], turn = self._errors(sensors[pressing], targets[pressing])
             e_rot[pressing] = np.abs(turn)
         return e_pos, e_rot
-
-
-def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices ``[k, 3, 3]`` of unit quaternions ``[k, 4]`` (MuJoCo's w, x, y, z)."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack(
-        [
-            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=1),
-            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=1),
-            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=1),
-        ],
-        axis=1,
-    )
 
 
 def _rotvec_matrix(v: np.ndarray) -> np.ndarray:

@@ -65,7 +65,7 @@ def _skin(points_ahead: list[float], cell: float) -> tuple[np.ndarray, np.ndarra
     hands = PalmHands(CUBE, [()])
     row = np.zeros((1, 1, hands.models[0].nsensordata))
     for k, ahead in enumerate(points_ahead):
-        base = hands._slots.start + k * CONTACT_DATA
+        base = hands._skin.start + k * CONTACT_DATA
         row[0, 0, base + 1] = 0.3  # a normal force
         row[0, 0, base + 4 : base + 7] = (cell / 2 + ahead, 0.01 * (-1) ** k, -0.002)
     return hands, row
