@@ -5,7 +5,9 @@ The bound is measured in the same run: the physics steps the world actually took
 times the time of one raw ``mj_step`` on the same scene (the hand resting on the cube). The
 ratio says how much of the time is physics, not Python. Then the same batch of hands is run
 with one thread and with one per core (``--threads``), and the two runs' final physics states
-are compared bit for bit. Usage:
+are compared bit for bit. For the palm/finger hand, its controller (``TouchHands``, which reads
+its skin along every translation) is timed against the open-loop hands (``PhysicalHands``) on
+the same actions in the same process. Usage:
     python scripts/bench_physics.py [--actions N] [--batch 1 32] [--threads N] [--object cube]
         [--hand articulated|unarticulated]
 """
@@ -24,7 +26,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 from haptics.objects import parse_object
 from haptics.physics import PhysicalHands
 from haptics.physics.hands import cores
-from haptics.physics.palm import physical_hands
+from haptics.physics.kinds import physical_hands
 from haptics.rules import rules_for
 
 
@@ -61,10 +63,11 @@ def main() -> None:
     print(f"  final physics states equal to the bit: {np.array_equal(one_state, many_state)}")
 
 
-def _hands(obj, batch: int, threads: int, hand: str) -> tuple[PhysicalHands, int]:
-    """``batch`` hands of the named ``hand`` placed at the RL start, and their number of actions."""
+def _hands(obj, batch: int, threads: int, hand: str, kind=None) -> tuple[PhysicalHands, int]:
+    """``batch`` hands of the named ``hand`` (of class ``kind``, default the hand's own) placed at
+    the RL start, and their number of actions."""
     rules = rules_for(hand, obj)
-    hands = physical_hands(hand)(obj, [()] * batch, threads=threads)
+    hands = (kind or physical_hands(hand))(obj, [()] * batch, threads=threads)
     hands.place([rules.start()] * batch)
     return hands, len(rules.actions)
 
@@ -79,16 +82,21 @@ def run(obj, batch: int, actions: int, threads: int, hand: str = "articulated") 
     return actions * batch / (time.perf_counter() - start), hands.state.copy()
 
 
-def bench(obj, batch: int, actions: int, hand: str = "articulated") -> None:
-    hands, n_actions = _hands(obj, batch, 1, hand)
+def timed(obj, batch: int, actions: int, hand: str, kind=None) -> tuple[PhysicalHands, float, int]:
+    """One core: the hands after ``actions`` random actions each, the wall time, the physics steps."""
+    hands, n_actions = _hands(obj, batch, 1, hand, kind)
     rng = np.random.default_rng(0)
     steps0 = hands.stats.physics_steps
     start = time.perf_counter()
     for _ in range(actions):
         hands.act(rng.integers(n_actions, size=batch))
-    wall = time.perf_counter() - start
+    return hands, time.perf_counter() - start, hands.stats.physics_steps - steps0
+
+
+def bench(obj, batch: int, actions: int, hand: str = "articulated") -> None:
+    hands, wall, steps = timed(obj, batch, actions, hand)
     n = actions * batch
-    steps_per_action = (hands.stats.physics_steps - steps0) / n
+    steps_per_action = steps / n
     t_step = raw_step_seconds(hands)
     bound = 1.0 / (steps_per_action * t_step)
     rate = n / wall
@@ -100,6 +108,10 @@ def bench(obj, batch: int, actions: int, hand: str = "articulated") -> None:
     print(f"  physics-only bound   {bound:8.0f} actions/s")
     print(f"  measured             {rate:8.0f} actions/s")
     print(f"  ratio measured / bound: {rate / bound:.2f}")
+    if hand == "articulated":
+        _, open_wall, _ = timed(obj, batch, actions, hand, PhysicalHands)
+        print(f"  open-loop hands      {n / open_wall:8.0f} actions/s (the same actions)")
+        print(f"  ratio controller / open loop: {open_wall / wall:.2f}")
 
 
 if __name__ == "__main__":

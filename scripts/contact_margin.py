@@ -38,7 +38,7 @@ from haptics.objects import Polycube, parse_object
 from haptics.physics import scene as scene_module
 from haptics.physics.check import check_pairs
 from haptics.physics.hands import PhysicsConfig
-from haptics.physics.palm import physical_hands
+from haptics.physics.kinds import physical_hands
 from haptics.rules import compile_rules, rules_for
 
 POLYCUBES = {

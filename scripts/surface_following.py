@@ -13,7 +13,9 @@ patches and takes uniformly random actions. Reported per object:
   object's mesh trace, a mesh the controller never reads.
 
 ``--figure OUT.png`` draws the palm's normal force and its tilt against the true surface under
-it along one slide over the sphere and one off the top edge of a 3x2x2 box mesh.
+it along one slide over the sphere and one off the top edge of a 3x2x2 box mesh (the one
+controller: compliant on the sphere, whose curve the skin felt when the hand was put down; stiff
+on the box's flat faces, as on a box).
 Usage:
     python scripts/surface_following.py [--objects sphere bunny PATH...] [--steps 100] [--batch 8]
         [--seed 0] [--json OUT] [--figure OUT.png]
@@ -35,7 +37,8 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 from haptics.objects import parse_object
 from haptics.objects.patches import PatchedMesh
 from haptics.physics import PhysicsConfig
-from haptics.physics.surface import TRANSLATIONS, SurfaceHands
+from haptics.physics.surface import SurfaceHands
+from haptics.physics.touch import TRANSLATIONS
 from haptics.rules import actions as act
 
 PATH_EVERY = 5
@@ -142,8 +145,9 @@ def one_slide(obj: PatchedMesh, start: np.ndarray, heading: float) -> dict:
         "time": np.arange(1, hands.n_steps + 1) * hands.config.scene.timestep,
         "force": sensors[0, :, s["palm_touch"]][:, 0],
         "tilt": np.where(dist < hands.cell, tilt, np.nan),
-        "cuts": np.array(hands._walk_cuts) * hands.config.scene.timestep,
+        "cuts": np.array(hands._cuts(0, act.FORWARD)) * hands.config.scene.timestep,  # the pieces it ran in
         "outcome": out.reason,
+        "mode": "compliant" if hands._pressing[0] else "stiff",
     }
 
 
@@ -166,7 +170,7 @@ def figure(path: Path) -> None:
                 ax.axvline(t, color="0.8", lw=0.8, zorder=0)
             ax.set_ylabel(label)
             if row == 0:
-                ax.set_title(f"{title}: {r['outcome']}", fontsize=10)
+                ax.set_title(f"{title}: {r['mode']}, {r['outcome']}", fontsize=10)
             else:
                 ax.set_xlabel("time in the action (s); grey: the controller reads its skin")
     fig.tight_layout()

@@ -9,7 +9,7 @@ import numpy as np
 
 from haptics.objects.box import Box
 from haptics.physics.hands import Outcome, PhysicsConfig
-from haptics.physics.palm import physical_hands
+from haptics.physics.kinds import physical_hands
 from haptics.rules.hands import rules_for
 from haptics.rules.table import REFUSED, TransitionTable, compile_rules
 

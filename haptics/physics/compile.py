@@ -22,7 +22,7 @@ import numpy as np
 from haptics.files import atomic_write, cache_dir
 from haptics.objects.box import Box
 from haptics.physics.hands import PhysicsConfig
-from haptics.physics.palm import physical_hands
+from haptics.physics.kinds import physical_hands
 from haptics.physics.scene import HAND_XML, PALM_SKIN_CONTACTS
 from haptics.physics.slip import NONE
 from haptics.rules.hands import HandState, rules_for
@@ -42,6 +42,7 @@ def provenance(obj: Box, config: PhysicsConfig, runs: int, seed: int, hand: str 
         "format": FORMAT,
         "object": obj.name,
         "hand": hand,
+        "controller": physical_hands(hand).__name__,
         "runs": runs,
         "seed": seed,
         "physics": dataclasses.asdict(config),

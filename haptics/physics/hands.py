@@ -173,7 +173,8 @@ class PhysicalHands:
         self.threads = max(1, min(cores() if threads is None else int(threads), len(self.models)))
         """Threads stepping the batch (at most one per hand)."""
         self._rollout_data = [mujoco.MjData(m) for _ in range(self.threads)]
-        self._pool = mujoco.rollout.Rollout(nthread=self.threads) if self.threads > 1 else None
+        self._pool = mujoco.rollout.Rollout(nthread=self.threads if self.threads > 1 else 0)
+        """The rollouts' thread pool (none started for one thread: it runs on the calling one)."""
         self._s = _slices(m)
         self._pose_index = np.array([self._s[f"pose_{k}"].start for k in ("x", "y", "z", "rx", "ry", "rz")])
         self._hinge_index = self._s["bend"].start if finger else None
@@ -244,6 +245,8 @@ class PhysicalHands:
         """Physics steps between the states a ``Frame`` keeps."""
         self.frames: list[Frame] = []
         """The traced hand's motions since an observer last emptied the list."""
+        self.placed_readings = np.zeros((0, m.nsensordata))
+        """The sensor readings over the last ``read_time`` of the latest placement's settle."""
         self.readings: tuple[np.ndarray, np.ndarray] | None = None
         """For observers: the hands of the last ``act`` and their sensor readings per physics step
         ``[k, n_steps, nsensordata]`` (NaN after a blocked hand stopped)."""
@@ -367,9 +370,7 @@ class PhysicalHands:
             self.since_placed[b] = 0
             self.stats.placements += 1
             m, press = self._settling(b)
-            if id(m) not in self._data:
-                self._data[id(m)] = mujoco.MjData(m)
-            d = self._data[id(m)]
+            d = self._data_of(m)
             mujoco.mj_resetData(m, d)
             seen = self.placement.to_world(pose)
             pos, quat, hinge = seen.pos - mc.press * seen.rot[:, 2], seen.quat(), pose.hinge
@@ -385,17 +386,18 @@ class PhysicalHands:
             if self.FINGER:
                 d.qpos[self._bend] = hinge
             self._hold(d, pose, press)
-            mujoco.mj_step(m, d, nstep=n_settle - n_read)
-            touch = np.zeros(self.n_pads)  # read as after an action: the mean over the settle's last read_time
-            for _ in range(n_read):
+            m, d, press = self._settle(b, m, d, pose, n_settle - n_read)
+            readings = np.empty((n_read, m.nsensordata))  # read as after an action: over the settle's last read_time
+            for k in range(n_read):
                 mujoco.mj_step(m, d)
-                touch += d.sensordata[self._touch_index]
-            touch /= n_read
+                readings[k] = d.sensordata
+            touch = readings[:, self._touch_index].mean(axis=0)
+            self.placed_readings = readings
             self.touch_placed[b] = touch
             self.stats.physics_steps += n_settle
             mujoco.mj_getState(m, d, self.state[b], STATE)
             self._good[b] = self.state[b]
-            self.settled[b] = self._settled_error(d, pose, press)
+            self.settled[b] = self._settled_error(b, d, pose, press)
             self.poses[b] = self._pose_after(b, pose, None)
             obs = self._observe(b, contacts=tuple(int(t > mc.touch_threshold) for t in touch))
             self._last[b] = obs
@@ -404,10 +406,24 @@ class PhysicalHands:
         return out
 
     def _settling(self, b: int) -> tuple[mujoco.MjModel, float]:
-        """The model a hand put down settles in, and how deep (m) its palm servo presses."""
+        """The model a hand put down starts to settle in, and how deep (m) its palm servo presses."""
         return self.models[b], self.config.motion.press
 
-    def _settled_error(self, d: mujoco.MjData, pose: Pose, press: float) -> np.ndarray:
+    def _settle(
+        self, b: int, m: mujoco.MjModel, d: mujoco.MjData, pose: Pose, n: int
+    ) -> tuple[mujoco.MjModel, mujoco.MjData, float]:
+        """Let hand ``b``, put down at ``pose`` and held in ``m``, settle for ``n`` physics steps;
+        the model and data it ends in and its palm servo's press (m). On a box, held as put down."""
+        mujoco.mj_step(m, d, nstep=n)
+        return m, d, self.config.motion.press
+
+    def _data_of(self, m: mujoco.MjModel) -> mujoco.MjData:
+        """The placements' scratch data of model ``m``."""
+        if id(m) not in self._data:
+            self._data[id(m)] = mujoco.MjData(m)
+        return self._data[id(m)]
+
+    def _settled_error(self, b: int, d: mujoco.MjData, pose: Pose, press: float) -> np.ndarray:
         """Position (cells), orientation and hinge (rad) errors of a held hand against its hold targets."""
         sensed = d.sensordata[self._pose_index]
         held = np.array([0.0, 0.0, -press])
@@ -462,9 +478,24 @@ class PhysicalHands:
     ) -> tuple[np.ndarray, np.ndarray, bool]:
         datas = self._rollout_data
         before = [[d.warning[w].number for w in WATCHED_WARNINGS] for d in datas]
-        cold = np.zeros((len(models), self.models[0].nv))  # no warm start from another hand's motion
-        run = self._pool.rollout if self._pool is not None else mujoco.rollout.rollout
-        states, sensors = run(models, datas, start, ctrl, control_spec=CONTROL, initial_warmstart=cold, chunk_size=1)
+        k, n = ctrl.shape[:2]
+        cold = np.zeros((k, self.models[0].nv))  # no warm start from another hand's motion
+        states = np.empty((k, n, self.nstate))
+        sensors = np.empty((k, n, self.models[0].nsensordata))
+        # The shapes are ours and right: the wrapper's checks and tiling cost more than a short piece.
+        self._pool.rollout(
+            list(models),
+            datas,
+            np.ascontiguousarray(start),
+            np.ascontiguousarray(ctrl),
+            control_spec=CONTROL,
+            initial_warmstart=cold,
+            state=states,
+            sensordata=sensors,
+            nstep=n,
+            chunk_size=1,
+            skip_checks=True,
+        )
         warned = [[d.warning[w].number for w in WATCHED_WARNINGS] for d in datas] != before
         self.stats.physics_steps += len(models) * ctrl.shape[1]
         return states, sensors, warned
@@ -489,10 +520,13 @@ class PhysicalHands:
             blocked |= e_hinge > mc.blocked_hinge
         return blocked
 
-    def _cuts(self) -> list[int]:
-        """The physics steps, within an action, after which the controller reads its sensors
-        and may steer the rest of the motion (``_steer``); the first is the early check."""
-        return [self._n_early]
+    def _cuts(self, i: int, action: int) -> tuple[int, ...]:
+        """The physics steps, within ``action`` of the hand at position ``i`` of this action's
+        rows, after which the controller reads its sensors and may steer the rest of the motion
+        (``_steer``); the first is the early check. They depend on the hand's own action and
+        state only, so that batch mates change no bit of its motion (each piece of a motion
+        starts with a cold solver)."""
+        return (self._n_early,)
 
     def _steer(
         self, live: np.ndarray, rows: np.ndarray, acts: np.ndarray, step: int, sensed: np.ndarray, state: np.ndarray
@@ -521,6 +555,11 @@ class PhysicalHands:
         plan: its quarter-cell grid of poses is exact."""
         return planned
 
+    def _moved(self, rows: np.ndarray, moved: np.ndarray) -> None:
+        """After an action, once for the batch: the hands at positions ``moved`` of ``rows`` were
+        allowed and now stand at ``self.poses``; their readings are in ``self.readings``. On a
+        box, nothing more to do."""
+
     def act(self, actions: np.ndarray, active: np.ndarray | None = None) -> list[Outcome | None]:
         """Try ``actions[b]`` on each active hand; inactive hands get None and do not move."""
         actions = np.asarray(actions, dtype=np.int64)
@@ -535,29 +574,33 @@ class PhysicalHands:
         hinge0 = np.array([self.poses[b].hinge for b in rows])
         start = self.state[rows]
         n1 = self._n_early
-        cuts = sorted({c for c in self._cuts() if 0 < c < self.n_steps} | {self.n_steps})
         sensors = np.full((len(rows), self.n_steps, self.models[0].nsensordata), np.nan)
         blocked = np.zeros(len(rows), bool)
         final = start.copy()
-        live = np.arange(len(rows))  # the hands still moving
         paths: list[list[np.ndarray]] = [[] for _ in rows]
-        warned, done = False, 0
-        for cut in cuts:
-            if done:
-                self._steer(live, rows, acts, done, sensors[live, :done], final[live])
-            models = self._models(rows[live], acts[live], done)
-            states, part, w = self._rollout(models, final[live], ctrl[live, done:cut])
-            warned |= w
-            sensors[live, done:cut] = part
-            final[live] = states[:, -1]
-            for j, i in enumerate(live.tolist()):
-                paths[i].append(states[j])
-            if done < n1 <= cut:  # the early check: blocked hands stop here
-                blocked[live] = self._tracking_error(live, part, targets[live, done:cut], hinge0[live])
-                live = live[~blocked[live] & np.isfinite(states[:, -1]).all(axis=1)]
-            done = cut
-            if not live.size:
-                break
+        warned = False
+        schedules: dict[tuple[int, ...], list[int]] = {}
+        for i, a in enumerate(acts.tolist()):  # hands with the same pieces are stepped together
+            cuts = tuple(sorted({c for c in self._cuts(i, a) if 0 < c < self.n_steps} | {self.n_steps}))
+            schedules.setdefault(cuts, []).append(i)
+        for cuts, group in schedules.items():
+            live, done = np.array(group), 0  # the hands still moving
+            for cut in cuts:
+                if done:
+                    self._steer(live, rows, acts, done, sensors[live, :done], final[live])
+                models = self._models(rows[live], acts[live], done)
+                states, part, w = self._rollout(models, final[live], ctrl[live, done:cut])
+                warned |= w
+                sensors[live, done:cut] = part
+                final[live] = states[:, -1]
+                for j, i in enumerate(live.tolist()):
+                    paths[i].append(states[j])
+                if done < n1 <= cut:  # the early check: blocked hands stop here
+                    blocked[live] = self._tracking_error(live, part, targets[live, done:cut], hinge0[live])
+                    live = live[~blocked[live] & np.isfinite(states[:, -1]).all(axis=1)]
+                done = cut
+                if not live.size:
+                    break
         moved = np.flatnonzero(~blocked & np.isfinite(final).all(axis=1))
         if moved.size and n1 < self.n_steps:
             late = self._tracking_error(moved, sensors[moved, n1:], targets[moved, n1:], hinge0[moved])
@@ -565,6 +608,7 @@ class PhysicalHands:
         self.readings = (rows, sensors)
         mc, s = self.config.motion, self._s
         features_of: dict[int, SlipFeatures] = {}
+        moved_now: list[int] = []
         for i, b in enumerate(rows):
             self.stats.actions += 1
             self.since_placed[b, 0] += 1
@@ -612,6 +656,8 @@ class PhysicalHands:
             self.stats.allowed += 1
             self.since_placed[b, 1] += 1
             out[b] = dataclasses.replace(obs, allowed=True, reason="moved", slip=self._classify(features))
+            moved_now.append(i)
+        self._moved(rows, np.array(moved_now, dtype=np.int64))
         if self.traced is not None and active[self.traced]:
             i = int(np.flatnonzero(rows == self.traced)[0])
             path = np.concatenate(paths[i])

@@ -50,8 +50,10 @@ class PalmHands(PhysicalHands):
         self.rolled = np.zeros(len(rows), bool)
         return super()._plan(rows, actions)
 
-    def _cuts(self) -> list[int]:
-        return [self._n_early, self._motions.feel_step]
+    def _cuts(self, i: int, action: int) -> tuple[int, ...]:
+        if action in DIRECTIONS:  # a translation feels for an edge half way
+            return (self._n_early, self._motions.feel_step)
+        return (self._n_early,)
 
     def _classify(self, features: SlipFeatures) -> int:
         return classify_palm(features, self.config.slip)
@@ -88,14 +90,3 @@ class PalmHands(PhysicalHands):
             self._targets_now[i, step:] = self._rolled_targets[a][step:]
             self._ends_now[i] = compose(self.poses[int(rows[i])], self._motions.rolled[a])
             self.rolled[i] = True
-
-
-PHYSICAL_HANDS: dict[str, type[PhysicalHands]] = {"articulated": PhysicalHands, "unarticulated": PalmHands}
-"""The physical hand of each hand name of ``haptics.rules.hands.HANDS``, on boxes and polycubes."""
-
-
-def physical_hands(hand: str) -> type[PhysicalHands]:
-    """The physical hands of the named hand."""
-    if hand not in PHYSICAL_HANDS:
-        raise ValueError(f"unknown hand {hand!r}; physical hands are {', '.join(PHYSICAL_HANDS)}")
-    return PHYSICAL_HANDS[hand]

@@ -1,57 +1,26 @@
-"""The physical hand on curved objects (``haptics.objects.patches.PatchedMesh``).
+"""The palm/finger hand on curved objects (``haptics.objects.patches.PatchedMesh``).
 
-The hand, its sensors and its ten actions are those of the boxes (``haptics.physics.hands``);
-what changes is how a slide or a turn is run. The hand does not know the object: the controller
-(``SurfaceHands``) uses only the hand's senses (the palm's tactile skin, its joints, its servo
-errors) and its own commands. A slide or a turn runs in a copy of the scene whose palm servo is
-compliant (``scene.Compliance``), and a slide is corrected along the way from what the palm
-feels: the pad follows the surface it presses on. Bendings and pivots are the boxes' stiff
-quarter turns.
-
-The mesh is used only to build the scene, to label the square under the hand for observers
-(``SurfaceIndex``: nearest points on the mesh) and, when the experimenter puts a hand down
-(``SurfaceHands.pose_at``), to stand the flat pad where it first touches what MuJoCo collides
-(``PadRest``: the object's convex parts under the pad's square).
-
-As on boxes, whether an action was possible, what was felt and where the hand is are read from
-the sensors and contacts after the motion.
+The hand and its controller are those of every object (``haptics.physics.touch.TouchHands``):
+they never read the object. The mesh is used only to build the scene, to label the square under
+the hand for observers (``SurfaceIndex``: nearest points on the mesh) and, when the experimenter
+puts a hand down (``SurfaceHands.pose_at``), to stand the flat pad where it first touches what
+MuJoCo collides (``PadRest``: the object's convex parts under the pad's square).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-import mujoco
 import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
-from scipy.spatial.transform import Rotation
 
-from haptics.objects.patches import SHARP_ANGLE, PatchedMesh
-from haptics.physics.hands import CONTACT_TOLERANCE, PhysicalHands, PhysicsConfig
-from haptics.physics.motion import Pose, quat_matrices
+from haptics.objects.patches import PatchedMesh
+from haptics.physics.hands import CONTACT_TOLERANCE, PhysicsConfig
+from haptics.physics.motion import Pose
 from haptics.physics.placement import Placement
-from haptics.physics.scene import compliant
-from haptics.rules import actions as act
+from haptics.physics.touch import TouchHands
 
-WALK_CUTS = 5
-"""A one-cell translation is cut into this many equal stretches; after each (and at the early
-check) the controller reads its skin and re-plans the rest."""
-BLEND_STEPS = 10
-"""Physics steps over which a re-planned correction of the pad's height and tilt is blended in."""
-ROLL_RADIUS = 2.0
-"""Radius of curvature, in cells, the centre-of-pressure servo assumes: the pad rolls by the
-pressure's offset from its centre over this (it converges on any surface flatter than half it)."""
-FLAT_SPREAD = 0.1
-"""Spread of the pressure, in cells, beyond which the pad lies on a face (it presses at several
-points far apart) and the centre-of-pressure servo leaves it as it is."""
-MAX_ROLL = 0.35
-"""Most the pad rolls at one correction, in radians (20 degrees)."""
-SKIN_STEPS = 8
-"""Physics steps over which the skin's readings are averaged at a correction (a flat pad on a
-faceted surface chatters: its touch comes and goes from step to step)."""
-TRANSLATIONS = {act.FORWARD: (0, 1.0), act.BACK: (0, -1.0), act.LEFT: (1, 1.0), act.RIGHT: (1, -1.0)}
-"""Each translation's axis in the hand's frame (0 heading, 1 left) and sign."""
 MAX_LIFT = 0.25
 """Highest a pad is lifted above its foot to rest on the object, in cells: more, and the surface
 rises so steeply round the foot (a crevice, a fold) that the pad does not rest there: the
@@ -324,22 +293,10 @@ def _cut_range(local: np.ndarray, inside: np.ndarray, a: float) -> tuple[np.ndar
     return hi, lo
 
 
-class SurfaceHands(PhysicalHands):
-    """A batch of physical hands on a curved object; hand ``b`` with landmark patches ``landmarks[b]``.
-
-    The controller steers by touch alone (hybrid force/motion control). A slide or a turn with
-    the palm touching runs with the compliant palm servo (``scene.Compliance``: a near-constant
-    press along the pad's normal; the tilt soft in turns and in the hold). A slide starts as the
-    boxes' straight slide in the palm's plane; after each of ``WALK_CUTS`` stretches of it (and
-    at the early check) the controller reads the palm's tactile skin (the contact sensor
-    ``palm_contact``: its strongest contacts' normal forces, points and normals) and its joints,
-    moves its servos' reference onto the palm's pose, rolls the pad towards where the pressure is
-    concentrated (a centre-of-pressure servo) and commands the rest of the slide along the turned
-    heading. Where it feels nothing, or a normal turned further than a sharp edge
-    (``SHARP_ANGLE``), it goes on straight in the plane it was in, out over the edge, as on a
-    box. The object's mesh is never read while acting: it labels the square under the hand for
-    observers (``_square_at``) and, when the experimenter puts a hand down (``pose_at``), where
-    the pad rests."""
+class SurfaceHands(TouchHands):
+    """``TouchHands`` on a curved object: the object's mesh labels the square under the hand for
+    observers (``_square_at``) and, when the experimenter puts a hand down (``pose_at``), says
+    where the pad rests; it is never read while acting."""
 
     def __init__(
         self,
@@ -350,7 +307,6 @@ class SurfaceHands(PhysicalHands):
         threads: int | None = None,
     ):
         super().__init__(obj, landmarks, config, placement, threads)
-        self._controller()
         smooth = obj.smooth.copy()
         smooth.apply_scale(self.cell)
         self._index = SurfaceIndex(smooth)
@@ -365,25 +321,6 @@ class SurfaceHands(PhysicalHands):
             down=MAX_DROP * self.cell,
         )
         """Where a pad put down rests on what MuJoCo collides (the parts, or the convex mesh)."""
-
-    def _controller(self) -> None:
-        """The controller's scenes and timing: what it needs besides the hands (and nothing of the mesh)."""
-        soft = self.config.scene.compliance
-        sliding = {id(m): compliant(m, soft, tilt=False) for m in self.models}
-        lying = {id(m): compliant(m, soft) for m in self.models}
-        self._sliding = [sliding[id(m)] for m in self.models]
-        """Each hand's scene with the palm servo soft along the normal: its slides run in it."""
-        self._lying = [lying[id(m)] for m in self.models]
-        """... and soft in tilt too: the hold after a slide runs in it."""
-        self._deeper = soft.press - self.config.motion.press  # how much deeper a translation's servo presses
-        progress = self._traj[act.FORWARD].pos[:, 0] / self.cell  # min-jerk progress per step, 0 -> 1
-        self._progress = progress
-        n_move = int(np.searchsorted(progress, 1.0)) + 1  # steps of the move; a hold follows
-        self._walk_cuts = sorted(
-            {int(np.searchsorted(progress, j / WALK_CUTS)) for j in range(1, WALK_CUTS)} | {n_move}
-        )
-        self._walking = np.zeros(0, bool)
-        self._dt = self.config.scene.timestep
 
     # -- the experimenter and observers: the mesh ------------------------------------------------
 
@@ -415,199 +352,3 @@ class SurfaceHands(PhysicalHands):
     def _square_at(self, point: np.ndarray) -> int | None:
         _, dist, tri = self._index.closest(np.asarray(point, dtype=np.float64)[None])
         return int(self._face_patch[tri[0]]) if dist[0] < CONTACT_TOLERANCE else None
-
-    # -- the controller: the hand's own commands and senses ----------------------------------------
-
-    def _cuts(self) -> list[int]:
-        return [self._n_early, *self._walk_cuts]
-
-    def _plan(self, rows: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[Pose]]:
-        ctrl, targets, _ = super()._plan(rows, actions)
-        ends = []
-        for b, a in zip(rows, actions, strict=True):  # the boxes' poses round to quarter turns; these do not
-            pose, t = self.poses[b], self._traj[a]
-            rot = _orthonormal(pose.rot @ t.end_rot)
-            ends.append(Pose(pose.pos + pose.rot @ t.end_pos, rot, pose.hinge + t.end_hinge))
-        # With the palm touching, a translation follows the surface and a turn presses on it with
-        # the compliant servo; a palm in the air, a bend and a pivot move with the stiff one.
-        self._rows = np.asarray(rows)
-        touching = self.contacts[rows, 0].astype(bool)
-        self._walking = np.isin(actions, list(TRANSLATIONS)) & touching
-        self._turning = np.isin(actions, [act.ROTATE_CW, act.ROTATE_CCW]) & touching
-        self._pressing = self._walking | self._turning
-        if self._pressing.any():
-            ctrl[self._pressing, :, 2] -= self._deeper  # the soft normal servo's preload
-            targets[self._pressing, :, 2] -= self._deeper
-        return ctrl, targets, ends
-
-    def _models(self, rows: np.ndarray, acts: np.ndarray, step: int) -> list:
-        # A slide holds the pad's tilt and lets it go for the hold, to lie down; a turn lets it go.
-        at = np.searchsorted(self._rows, rows)
-        hold = step >= self._walk_cuts[-1]
-        return [
-            (self._lying if turning or hold else self._sliding)[b] if walking or turning else self.models[b]
-            for b, walking, turning in zip(rows, self._walking[at], self._turning[at], strict=True)
-        ]
-
-    def sensed_surface(self, sensed: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """What the palm's skin reads over sensor rows ``sensed`` ``[k, t, nsensordata]``: the mean
-        normal force ``[k]`` (N), the force-weighted contact point ``[k, 3]``, the unit normal of
-        the surface pressing on it ``[k, 3]`` (world frame; zeros where nothing touches) and how
-        far the pressure spreads about that point ``[k]`` (m, the force-weighted deviation)."""
-        slots = self.skin(sensed)
-        force = np.clip(slots[:, :, 1], 0.0, None)  # the normal component, in the contact frame
-        total = force.sum(axis=1)
-        safe = np.where(total > 0, total, 1.0)
-        point = (force[:, :, None] * slots[:, :, 4:7]).sum(axis=1) / safe[:, None]
-        spread = np.sqrt((force * ((slots[:, :, 4:7] - point[:, None]) ** 2).sum(axis=2)).sum(axis=1) / safe)
-        normal = -(force[:, :, None] * slots[:, :, 7:10]).sum(axis=1)  # the skin's normals point into the object
-        length = np.linalg.norm(normal, axis=1)
-        normal = normal / np.where(length > 0, length, 1.0)[:, None]
-        return total / sensed.shape[1], point, normal, spread
-
-    def _palm(self, states: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The palm's positions ``[k, 3]`` and rotation matrices ``[k, 3, 3]`` in the world, as its
-        joints read them in physics ``states`` ``[k, nstate]`` (proprioception; a state vector is
-        time, then the joints' positions)."""
-        q = states[:, 1 + self._root : 1 + self._root + 7]
-        return q[:, :3].copy(), quat_matrices(q[:, 3:])
-
-    def _steer(
-        self, live: np.ndarray, rows: np.ndarray, acts: np.ndarray, step: int, sensed: np.ndarray, state: np.ndarray
-    ) -> None:
-        mc = self.config.motion
-        walking = self._walking[live]
-        if not walking.any() or step >= self.n_steps:
-            return
-        force, point, normal, spread = self.sensed_surface(sensed[walking, -SKIN_STEPS:])
-        ctrl, targets = self._ctrl_now, self._targets_now
-        later = np.arange(step, self.n_steps)
-        along = (self._progress[later] - self._progress[step - 1]) * self.cell
-        blend = np.minimum(1.0, (later - step + 1) / BLEND_STEPS)[:, None]
-        site, palm = self._palm(state[walking])
-        n = palm[:, :, 2]
-        # Nothing felt, or a sharp edge under the pad: straight on, in the plane it was in.
-        felt = (force > mc.touch_threshold) & (np.einsum("kj,kj->k", normal, n) >= np.cos(SHARP_ANGLE))
-        if not felt.any():
-            return
-        idx = live[walking][felt]
-        site, palm, n, c, spread = site[felt], palm[felt], n[felt], point[felt], spread[felt]
-        # Centre-of-pressure servo: where the pressure is concentrated (a point or a ridge of a
-        # curved surface, not a face the pad lies on) the surface falls away from the side it is
-        # not on: roll the pad about the contact, away from it, by the offset over ROLL_RADIUS.
-        offset = c - site
-        offset -= n * np.einsum("kj,kj->k", offset, n)[:, None]
-        offset[spread >= FLAT_SPREAD * self.cell] = 0.0
-        axis = np.cross(offset, n)
-        size = np.linalg.norm(axis, axis=1)
-        angle = np.minimum(np.linalg.norm(offset, axis=1) / (ROLL_RADIUS * self.cell), MAX_ROLL)
-        roll = _rotvec_matrix(axis * np.where(size > 1e-12, angle / np.where(size > 1e-12, size, 1.0), 0.0)[:, None])
-        goal = roll @ palm
-        centre = c + np.einsum("kij,kj->ki", roll, site - c)
-        # Where the servos aimed at the step before, in the world.
-        anchor = quat_matrices(ctrl[idx, step - 1, 10:14])
-        was = ctrl[idx, step - 1, 7:10] + np.einsum("kij,kj->ki", anchor, targets[idx, step - 1, 0:3])
-        was_rot = anchor @ _rotvec_matrix(targets[idx, step - 1, 3:6])
-        # How far the palm trails its command along the surface: kept, so that a stuck palm still
-        # reads as blocked.
-        lag = was - site
-        lag -= n * np.einsum("kj,kj->k", lag, n)[:, None]
-        # The servos' reference moves onto the felt surface: their soft axes are its normal and tilt.
-        ref = centre + lag
-        slide = np.zeros((len(idx), len(later), 3))
-        for j, a in enumerate(acts[idx]):
-            axis_j, sign = TRANSLATIONS[int(a)]
-            slide[j, :, axis_j] = along * sign
-        slide[:, :, 2] = -(mc.press + self._deeper)
-        was_here = np.einsum("kji,kj->ki", goal, was - ref)[:, None]
-        rel_pos = was_here + blend[None] * (slide[:, :1] - was_here) + (slide - slide[:, :1])
-        turn = _matrix_rotvec(np.swapaxes(goal, 1, 2) @ was_rot)[:, None]
-        rel_rot = (1.0 - blend[None]) * turn
-        vel = np.diff(np.concatenate([was_here, rel_pos], axis=1), axis=1) / self._dt
-        angvel = np.diff(np.concatenate([turn, rel_rot], axis=1), axis=1) / self._dt
-        ctrl[idx, step:, 0:3] = rel_pos + self._ff[0:3] * vel
-        ctrl[idx, step:, 3:6] = rel_rot + self._ff[3:6] * angvel
-        ctrl[idx, step:, 7:10] = ref[:, None]
-        ctrl[idx, step:, 10:14] = _matrix_quat(goal)[:, None]
-        targets[idx, step:, 0:3] = rel_pos
-        targets[idx, step:, 3:6] = rel_rot
-
-    def _pose_after(self, b: int, planned: Pose, i: int | None) -> Pose:
-        """After a placement, a slide or a turn (the compliant servo's motions), where the palm is,
-        as its joints read it: the pad rests on the surface there, so the next action, which presses
-        ``press`` below its start, starts from there. After a bend or a pivot, the plan, as on a box."""
-        if i is not None and not self._pressing[i]:
-            return planned
-        site, palm = self._palm(self.state[b][None])
-        return Pose(self.placement.to_object(site[0]), self.placement.rot.T @ palm[0], planned.hinge)
-
-    def _errors(self, sensors: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per step, the palm's tracking error ``[..., 3]`` in position and ``[...]`` in turn,
-        leaving out what is compliant: the press along the commanded normal and the tilt."""
-        pose = sensors[..., self._pose_index]
-        shape = targets.shape[:-1]
-        normals = _rotvec_matrix(targets[..., 3:6].reshape(-1, 3))[:, :, 2].reshape(*shape, 3)
-        e_pos = pose[..., 0:3] - targets[..., 0:3]
-        e_pos -= normals * (e_pos * normals).sum(axis=-1, keepdims=True)
-        e_turn = ((pose[..., 3:6] - targets[..., 3:6]) * normals).sum(axis=-1)
-        return e_pos, e_turn
-
-    def _settling(self, b: int) -> tuple:
-        # Put down, the pad lies down on the surface under the compliant servo's preload.
-        return self._lying[b], self.config.scene.compliance.press
-
-    def _settled_error(self, d, pose: Pose, press: float) -> np.ndarray:
-        held = np.zeros((1, 7))
-        held[0, 2] = -press
-        e_pos, _ = self._errors(d.sensordata[None], held)
-        # The pad may lie down a little where it was put (the tilt is soft), not tip into a groove.
-        tilt = np.linalg.norm(d.sensordata[self._pose_index][3:6])
-        hinge = abs(float(d.sensordata[self._hinge_index]) - pose.hinge)
-        return np.array([np.linalg.norm(e_pos[0]) / self.cell, tilt, hinge])
-
-    def _pose_errors(self, idx: np.ndarray, sensors: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        e_pos, e_rot = super()._pose_errors(idx, sensors, targets)
-        pressing = self._pressing[idx]
-        if pressing.any():  # the compliant servo: only the error in the plane and the turn count
-            e_pos[pressing], turn = self._errors(sensors[pressing], targets[pressing])
-            e_rot[pressing] = np.abs(turn)
-        return e_pos, e_rot
-
-
-def _rotvec_matrix(v: np.ndarray) -> np.ndarray:
-    """Rotation matrices ``[k, 3, 3]`` of rotation vectors ``[k, 3]`` (Rodrigues' formula)."""
-    angle = np.linalg.norm(v, axis=1)
-    safe = np.where(angle > 1e-12, angle, 1.0)
-    k = v / safe[:, None]
-    cross = np.zeros((len(v), 3, 3))
-    cross[:, 0, 1], cross[:, 0, 2], cross[:, 1, 2] = -k[:, 2], k[:, 1], -k[:, 0]
-    cross[:, 1, 0], cross[:, 2, 0], cross[:, 2, 1] = k[:, 2], -k[:, 1], k[:, 0]
-    sin, cos = np.sin(angle)[:, None, None], (1 - np.cos(angle))[:, None, None]
-    out = np.eye(3) + sin * cross + cos * (cross @ cross)
-    out[angle <= 1e-12] = np.eye(3)
-    return out
-
-
-def _matrix_rotvec(m: np.ndarray) -> np.ndarray:
-    """Rotation vectors ``[k, 3]`` of rotation matrices ``[k, 3, 3]`` (through scipy near a half turn)."""
-    skew = np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]], axis=1) / 2
-    angle = np.arccos(np.clip((np.trace(m, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0))
-    sin = np.sin(angle)
-    out = skew * np.where(sin > 1e-9, angle / np.where(sin > 1e-9, sin, 1.0), 1.0)[:, None]
-    wide = angle > 3.0
-    if wide.any():
-        out[wide] = Rotation.from_matrix(m[wide]).as_rotvec()
-    return out
-
-
-def _matrix_quat(m: np.ndarray) -> np.ndarray:
-    """Unit quaternions ``[k, 4]`` (w, x, y, z) of rotation matrices ``[k, 3, 3]``."""
-    out = np.zeros((len(m), 4))
-    for j, r in enumerate(m):
-        mujoco.mju_mat2Quat(out[j], np.ascontiguousarray(r).ravel())
-    return out
-
-
-def _orthonormal(rot: np.ndarray) -> np.ndarray:
-    u, _, vt = np.linalg.svd(rot)
-    return u @ vt

@@ -21,7 +21,7 @@ from haptics.objects.parse import parse_object
 from haptics.objects.patches import PatchedMesh
 from haptics.objects.repair import DEFAULT_LEVEL
 from haptics.physics.compile import physics_table
-from haptics.physics.palm import PHYSICAL_HANDS as physical_hands_of
+from haptics.physics.kinds import PHYSICAL_HANDS as physical_hands_of
 from haptics.physics.placement import Placement
 from haptics.rules.hands import HANDS
 from haptics.worlds.physical import FRAMES, CurvedWorld, MuJoCoWorld

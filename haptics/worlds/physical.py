@@ -17,7 +17,7 @@ from haptics.interface import Percept, Start
 from haptics.objects.box import BadObject, Box
 from haptics.objects.patches import PatchedMesh
 from haptics.physics.hands import Outcome, PhysicalHands, PhysicsConfig, PhysicsStats
-from haptics.physics.palm import physical_hands
+from haptics.physics.kinds import physical_hands
 from haptics.physics.placement import Placement
 from haptics.physics.surface import SurfaceHands
 from haptics.rules import actions as act

@@ -77,12 +77,6 @@ def script(name: str, *args: str) -> str:
             marks=pytest.mark.mujoco,
         ),
         pytest.param(
-            "one_controller.py",
-            ["--object", "1x1x1", "--walk", "20"],
-            "1x1x1, rules sensed: walk",
-            marks=pytest.mark.mujoco,
-        ),
-        pytest.param(
             "surface_following.py",
             ["--objects", "sphere", "--steps", "3", "--batch", "2"],
             "within 0.2 cell of one cell along the surface",

@@ -43,12 +43,13 @@ def test_the_cube_table_matches_the_rules(compiled):
 
 
 def test_every_state_the_table_feels_otherwise_than_the_rules_is_flagged():
-    """On the cuboid, a state whose placements feel otherwise than the rules (a marginal touch that
-    jittered placements lose, as the bent finger's did before placements settled 0.2 s) must show
-    in the report, not silently enter the table."""
-    cuboid = parse_object("cuboid")
-    table, report = cached(cuboid)
-    rules = compile_rules(ArticulatedRules(cuboid))
+    """A state whose placements feel otherwise than the rules (a marginal touch that jittered
+    placements lose, as the cuboid's bent finger's did before placements settled 0.2 s) must show
+    in the report, not silently enter the table (a 2x1x1 box: its table compiles in a third of the
+    cuboid's time)."""
+    box = parse_object("2x1x1")
+    table, report = cached(box)
+    rules = compile_rules(ArticulatedRules(box))
     differs = (table.contacts != rules.contacts).any(axis=1) | (table.bent != rules.bent)
     differs |= table.location != rules.location
     flagged = {f["state"] for f in report["flags"] if f["action"] is None and "feels other than the rules" in f["why"]}

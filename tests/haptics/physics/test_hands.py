@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from haptics.objects import parse_object
-from haptics.physics import HandTooLarge, PhysicalHands, PhysicsConfig
+from haptics.physics import HandTooLarge, PhysicalHands, PhysicsConfig, TouchHands
 from haptics.physics.check import check_pairs, check_walk
 from haptics.physics.scene import HAND_XML, BadScene, SceneConfig, build_model
 from haptics.rules import ArticulatedRules
@@ -132,17 +132,19 @@ def _walk(hands: PhysicalHands, states, actions: np.ndarray) -> tuple[np.ndarray
     return hands.state.copy(), felt
 
 
-def test_threads_and_batch_mates_change_no_bit_of_a_hands_physics():
+@pytest.mark.parametrize("kind", [PhysicalHands, TouchHands])
+def test_threads_and_batch_mates_change_no_bit_of_a_hands_physics(kind):
     """Each motion starts cold from its own hand's state: two threads give the one thread's
-    states to the bit, and a hand alone moves exactly as it does beside three others."""
+    states to the bit, and a hand alone moves exactly as it does beside three others (the
+    open-loop hands and the controller that reads its skin along the way)."""
     table = compile_rules(ArticulatedRules(CUBE))
     rng = np.random.default_rng(3)
     states = [table.states[int(s)] for s in rng.integers(table.n_states, size=4)]
     actions = rng.integers(10, size=(25, 4))
-    one, felt_one = _walk(PhysicalHands(CUBE, [()] * 4, threads=1), states, actions)
-    two, felt_two = _walk(PhysicalHands(CUBE, [()] * 4, threads=2), states, actions)
+    one, felt_one = _walk(kind(CUBE, [()] * 4, threads=1), states, actions)
+    two, felt_two = _walk(kind(CUBE, [()] * 4, threads=2), states, actions)
     assert np.array_equal(one, two) and felt_one == felt_two
-    alone, felt_alone = _walk(PhysicalHands(CUBE, [()], threads=1), states[2:3], actions[:, 2:3])
+    alone, felt_alone = _walk(kind(CUBE, [()], threads=1), states[2:3], actions[:, 2:3])
     assert np.array_equal(alone[0], one[2]) and [f[0] for f in felt_alone] == [f[2] for f in felt_one]
 
 

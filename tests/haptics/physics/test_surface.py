@@ -1,4 +1,5 @@
-"""The physical hand on curved surfaces: walking a sphere, the patch under the palm, a cylinder's rim."""
+"""The physical hand on curved surfaces (the one controller, ``TouchHands``, with a curved object's
+labels): walking a sphere, the patch under the palm, a cylinder's rim."""
 
 import numpy as np
 import pytest
@@ -24,6 +25,7 @@ def test_the_hand_walks_a_sphere_feeling_each_move_and_cannot_bend(sphere):
     rng = np.random.default_rng(0)
     hands.place_poses([hands.pose_at(sphere.centres[p] * cell, rng.uniform(0, 6)) for p in (0, 10, 20, 30)], range(4))
     assert (hands.contacts == [1, 0]).all()
+    assert hands._curved.all()  # each pad felt the sphere's pressure at its centre and lay down compliantly
     moved = felt = bends = 0
     hops = []
     for _ in range(40):
