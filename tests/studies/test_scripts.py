@@ -77,6 +77,11 @@ def script(name: str, *args: str) -> str:
             marks=pytest.mark.mujoco,
         ),
         pytest.param(
+            "structure.py",
+            ["--objects", "cuboid", "--steps", "200"],
+            "| 3x2x1 | articulated | 0 | 184 | 4 | 46 | 46 |",
+        ),
+        pytest.param(
             "surface_following.py",
             ["--objects", "sphere", "--steps", "3", "--batch", "2"],
             "within 0.2 cell of one cell along the surface",
