@@ -1,11 +1,14 @@
 """The exploration loop: determinism, seed independence, frozen held-out, and what it learns."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from haptics.objects import draw_landmarks, parse_object
 from haptics.worlds import reference_world
 from learning.explore import BadConfig, ExploreConfig, explore
+from learning.learners import CloneConfig, MSOMConfig
 
 
 def maker(spec="cuboid", hand="articulated", k=4):
@@ -56,3 +59,45 @@ def test_landmarks_everywhere_beat_chance_on_held_out():
 def test_bad_configs(bad):
     with pytest.raises(BadConfig):
         ExploreConfig(**bad)
+
+
+class _Renamed:
+    """A world whose hidden locations carry other names (a permutation ``perm``): everything an
+    observer reads about locations is renamed alike; what the hands feel is untouched."""
+
+    def __init__(self, world, perm: np.ndarray):
+        self._world, self._perm = world, perm
+        inverse = np.argsort(perm)
+        s = world.surface
+        self.surface = dataclasses.replace(
+            s,
+            names=tuple(s.names[i] for i in inverse),
+            geodesic=s.geodesic[np.ix_(inverse, inverse)],
+            orbits=[o[inverse] for o in s.orbits],
+        )
+
+    def locations(self):
+        return self._perm[self._world.locations()]
+
+    def __getattr__(self, name):
+        return getattr(self._world, name)
+
+
+@pytest.mark.parametrize("learner", [MSOMConfig(), CloneConfig(units=100, first_fit=200)])
+def test_renaming_the_hidden_locations_changes_nothing_the_learner_does(learner):
+    """No learner reads the hidden state: with the locations shuffled (issue 19), every input,
+    pattern and winner is the same to the bit, and so is every figure (the hit map's columns
+    are renamed, P_max, D_geodesic and the ceiling are not)."""
+    perm = np.random.default_rng(5).permutation(24)
+    config = ExploreConfig(steps=400, window=100, heldout_steps=100, learner=learner)
+    make = maker("cube", k=4)
+    plain = explore(make, [0, 1], config)
+    renamed = explore(lambda rngs: _Renamed(make(rngs), perm), [0, 1], config)
+    for a, b in ((plain.online_trace, renamed.online_trace), (plain.held_out_trace, renamed.held_out_trace)):
+        np.testing.assert_array_equal(a.winner, b.winner)
+        np.testing.assert_array_equal(perm[a.location], b.location)
+        np.testing.assert_array_equal(a.hit, b.hit)
+        np.testing.assert_allclose(a.d_geodesic, b.d_geodesic, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(plain.hit_map[:, :, np.argsort(perm)], renamed.hit_map)
+    for f, g in zip(plain.held_out, renamed.held_out, strict=True):
+        assert (f.p_max, f.ceiling.p_max) == (g.p_max, g.ceiling.p_max)
