@@ -73,7 +73,7 @@ def minimal_quotient(world: Structure) -> np.ndarray:
         signature = np.concatenate([classes[:, None], world.event, nxt], axis=1)
         _, refined = np.unique(signature, axis=0, return_inverse=True)
         refined = refined.ravel()
-        if refined.max() == classes.max() and len(np.unique(refined)) == len(np.unique(classes)):
+        if refined.max() == classes.max():  # as many classes as before (both labelled 0..n-1): stable
             return refined
         classes = refined
 

@@ -227,8 +227,13 @@ def trajectories(config: MotionConfig, timestep: float, cell: float, hinge_point
 
 
 def compose(pose: Pose, traj: Trajectory) -> Pose:
-    """The commanded pose after ``traj`` completes from ``pose``."""
-    rot = np.rint(pose.rot @ traj.end_rot)  # quarter turns stay exact
+    """The commanded pose after ``traj`` completes from ``pose``. Its turn is a quarter turn or
+    none, so a pose on a box's grid of quarter turns stays exact over any number of actions; a
+    pose off it (on a curved object) is kept orthonormal."""
+    rot = pose.rot @ np.rint(traj.end_rot)
+    if not np.array_equal(rot, np.rint(rot)):
+        u, _, vt = np.linalg.svd(rot)
+        rot = u @ vt
     return Pose(pos=pose.pos + pose.rot @ traj.end_pos, rot=rot, hinge=pose.hinge + traj.end_hinge)
 
 

@@ -100,10 +100,6 @@ class TouchHands(PhysicalHands):
         threads: int | None = None,
     ):
         super().__init__(obj, landmarks, config, placement, threads)
-        self._controller()
-
-    def _controller(self) -> None:
-        """The controller's scenes and timing: what it needs besides the hands (and nothing of the mesh)."""
         soft = self.config.scene.compliance
         sliding = {id(m): compliant(m, soft, tilt=False) for m in self.models}
         lying = {id(m): compliant(m, soft) for m in self.models}
@@ -152,9 +148,8 @@ class TouchHands(PhysicalHands):
         return touch, touch & (turned | ((spread < FLAT_SPREAD * self.cell) & centred))
 
     def _plan(self, rows: np.ndarray, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, list[Pose]]:
-        ctrl, targets, _ = super()._plan(rows, actions)
+        ctrl, targets, ends = super()._plan(rows, actions)
         curved = self._curved[rows]
-        ends = [self._end_pose(b, a) for b, a in zip(rows, actions, strict=True)]
         # On a curved surface, with the palm touching, a translation follows it and a turn presses
         # on it with the compliant servo. Otherwise (or with the palm in the air) every motion is
         # the stiff one, and a translation probes as it goes.
@@ -170,15 +165,6 @@ class TouchHands(PhysicalHands):
             ctrl[self._pressing, :, 2] -= self._deeper  # the soft normal servo's preload
             targets[self._pressing, :, 2] -= self._deeper
         return ctrl, targets, ends
-
-    def _end_pose(self, b: int, a: int) -> Pose:
-        """The planned pose after action ``a`` of hand ``b``: ``motion.compose``, for a pose on a
-        box's grid of quarter turns (kept exact over any number of actions) or off it."""
-        pose, t = self.poses[b], self._traj[a]
-        rot = pose.rot @ np.rint(t.end_rot)  # a quarter turn or none: exact
-        if not np.array_equal(rot, np.rint(rot)):  # off the grid of quarter turns, kept orthonormal
-            rot = _orthonormal(rot)
-        return Pose(pose.pos + pose.rot @ t.end_pos, rot, pose.hinge + t.end_hinge)
 
     def _models(self, rows: np.ndarray, acts: np.ndarray, step: int) -> list:
         # A slide holds the pad's tilt and lets it go for the hold, to lie down; a turn lets it go.
@@ -422,8 +408,3 @@ def _matrix_quat(m: np.ndarray) -> np.ndarray:
     for j, r in enumerate(m):
         mujoco.mju_mat2Quat(out[j], np.ascontiguousarray(r).ravel())
     return out
-
-
-def _orthonormal(rot: np.ndarray) -> np.ndarray:
-    u, _, vt = np.linalg.svd(rot)
-    return u @ vt
