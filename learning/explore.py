@@ -302,6 +302,7 @@ def step(state: ExploreState, world: World, observer: Observer | None = None) ->
         action = sample_untried(probs.numpy(), tried, pending, rngs)
         percept = world.step(action, active=pending)
         generator.train(state.pattern, hidden, probs, action, percept.allowed, pending)
+        learner.refused(action, pending & ~percept.allowed)
         tried[pending, action[pending]] = True
         trace.tries[pending, t] += 1
         x[percept.allowed] = percept.x[percept.allowed]

@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from studies.capacity import run, table
+from studies.capacity import LEARNERS, run, table
 
 
 def main(argv=None) -> int:
@@ -25,8 +25,9 @@ def main(argv=None) -> int:
     p.add_argument("--heldout", type=int, default=1_000)
     p.add_argument("--extra-seeds", type=int, default=10, help="seeds of the Hopfield-400 rows")
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--learners", nargs="+", choices=LEARNERS, default=LEARNERS, help="only these learners' runs")
     args = p.parse_args(argv)
-    sweep, rows = run(args.out, args.seeds, args.steps, args.heldout, args.extra_seeds, args.workers)
+    sweep, rows = run(args.out, args.seeds, args.steps, args.heldout, args.extra_seeds, args.workers, args.learners)
     print(table(rows))
     return 1 if sweep.failed else 0
 

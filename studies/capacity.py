@@ -1,6 +1,7 @@
 """The capacity study: held-out P_max against landmarks, as a fraction of the symmetry ceiling,
-for the MSOM, the Hopfield learner and the clone-structured HMM (400 clones), both hands, cube and
-cuboid; and against the MSOM's map size on the cube (``scripts/capacity.py`` runs it).
+for the MSOM, the Hopfield learner, the clone-structured HMM (400 clones) and the folding learner
+(400 units), both hands, cube and cuboid; and against the MSOM's map size on the cube
+(``scripts/capacity.py`` runs it).
 
 Runs go through the reproduction sweep's executor (resumable: a rerun reads finished runs back
 from OUT/runs). Writes OUT/capacity.csv, OUT/capacity.md and OUT/capacity.png.
@@ -31,7 +32,12 @@ runs ``--extra-seeds`` (default 10): a run of 30 seeds of either costs 5 to 50 m
 core here."""
 
 
-def plan(seeds: int, steps: int, heldout: int, extra_seeds: int = 10) -> list[Run]:
+LEARNERS = ("msom", "hopfield", "clone", "fold")
+"""The learners the study compares."""
+
+
+def plan(seeds: int, steps: int, heldout: int, extra_seeds: int = 10, learners=LEARNERS) -> list[Run]:
+    """The study's runs, of the ``learners`` named (all by default)."""
     runs = []
 
     def add(obj, hand, learner, landmarks, side=10, n=seeds):
@@ -49,12 +55,13 @@ def plan(seeds: int, steps: int, heldout: int, extra_seeds: int = 10) -> list[Ru
                 if landmarks == 0 and obj == "cube":
                     continue  # one orbit: the ceiling is chance, nothing to learn
                 add(obj, hand, "clone", landmarks, CLONE_SIDE)
+                add(obj, hand, "fold", landmarks, CLONE_SIDE)
                 if hand == "articulated" and landmarks != 0:  # the Hopfield memory at the clone HMM's size
                     add(obj, hand, "hopfield", landmarks, CLONE_SIDE, extra_seeds)
     for side in SIDES:
         for landmarks in SIDE_COUNTS:
             add("cube", "articulated", "msom", landmarks, side)
-    return runs
+    return [r for r in runs if r.params["learner"] in learners]
 
 
 def rows_of(results: dict[str, dict]) -> list[dict]:
@@ -98,9 +105,17 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def run(out: Path, seeds: int = 30, steps: int = 10_000, heldout: int = 1_000, extra_seeds: int = 10, workers: int = 2):
-    """Run (or resume) the study into ``out``; returns the sweep and its rows."""
-    runs = plan(seeds, steps, heldout, extra_seeds)
+def run(
+    out: Path,
+    seeds: int = 30,
+    steps: int = 10_000,
+    heldout: int = 1_000,
+    extra_seeds: int = 10,
+    workers: int = 2,
+    learners=LEARNERS,
+):
+    """Run (or resume) the study of ``learners`` into ``out``; returns the sweep and its rows."""
+    runs = plan(seeds, steps, heldout, extra_seeds, learners)
     with progress_bar(round(sum(r.cost for r in runs)), f"capacity ({len(runs)} runs)") as tick:
         sweep = run_sweep(runs, execute, out / "runs", "local", workers, lambda c: tick(round(c)), note)
     rows = rows_of(sweep.results)

@@ -1,6 +1,7 @@
-"""The sequence learners: the paper's Merge SOM, a modern Hopfield sequence memory and a
-clone-structured HMM, behind one interface (``base.SequenceLearner``), each with a typed
-configuration that knows its name, its size and how to build itself (``base.LearnerConfig``)."""
+"""The sequence learners: the paper's Merge SOM, a modern Hopfield sequence memory, a
+clone-structured HMM and a learner that folds its walk into the world's automaton, behind one
+interface (``base.SequenceLearner``), each with a typed configuration that knows its name, its
+size and how to build itself (``base.LearnerConfig``)."""
 
 from __future__ import annotations
 
@@ -8,16 +9,18 @@ import dataclasses
 
 from learning.learners.base import LearnerConfig, SequenceLearner
 from learning.learners.clone import CloneConfig, CloneHMM
+from learning.learners.fold import FoldConfig, FoldLearner
 from learning.learners.hopfield import HopfieldConfig, HopfieldSequence
 from learning.learners.msom import FrozenMSOM, MergeSOM, MSOMConfig
 
-CONFIGS: dict[str, type] = {c.name: c for c in (MSOMConfig, HopfieldConfig, CloneConfig)}
+CONFIGS: dict[str, type] = {c.name: c for c in (MSOMConfig, HopfieldConfig, CloneConfig, FoldConfig)}
 """Each learner's configuration class, by name."""
 LEARNERS = tuple(CONFIGS)
-"""Learner names accepted on the command line: ``msom`` (the paper's), ``hopfield``, ``clone``."""
-DEFAULT_SIDE = {"msom": 10, "hopfield": 10, "clone": 20}
+"""Learner names accepted on the command line: ``msom`` (the paper's), ``hopfield``, ``clone``, ``fold``."""
+DEFAULT_SIDE = {"msom": 10, "hopfield": 10, "clone": 20, "fold": 20}
 """Each learner's default size, as the side of a square map: the paper's 10 x 10 MSOM, a
-Hopfield memory of as many units, and 20 x 20 = 400 clones (about two per hand state on the cube)."""
+Hopfield memory of as many units, 20 x 20 = 400 clones (about two per hand state on the cube),
+and as many learned states for the folding learner."""
 
 
 def learner_config(name: str, side: int | None = None, **overrides) -> LearnerConfig:
@@ -52,6 +55,8 @@ __all__ = [
     "LEARNERS",
     "CloneConfig",
     "CloneHMM",
+    "FoldConfig",
+    "FoldLearner",
     "FrozenMSOM",
     "HopfieldConfig",
     "HopfieldSequence",

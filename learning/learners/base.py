@@ -2,11 +2,11 @@
 recordings need of the model that turns the sequence of x(t) into an activity pattern; and
 what a learner's configuration must offer.
 
-Three learners implement it: the paper's Merge SOM (``learning.learners.msom``), a modern
-Hopfield sequence memory (``learning.learners.hopfield``) and a clone-structured HMM
-(``learning.learners.clone``). All are batched over hands, give a pattern of a fixed size that
-sums to one, and a winner (its largest unit), and stop changing when ``learning`` is false
-(docs/model.md sections 5 and 9).
+Four learners implement it: the paper's Merge SOM (``learning.learners.msom``), a modern
+Hopfield sequence memory (``learning.learners.hopfield``), a clone-structured HMM
+(``learning.learners.clone``) and the folding learner (``learning.learners.fold``). All are
+batched over hands, give a pattern of a fixed size that sums to one, and a winner (its largest
+unit), and stop changing when ``learning`` is false (docs/model.md sections 5 and 9).
 """
 
 from __future__ import annotations
@@ -41,6 +41,11 @@ class SequenceLearner(Protocol):
 
     def step(self, x: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Present x(t) ``[B, m]`` to the active hands; returns (pattern ``[B, n]``, winner ``[B]``)."""
+        ...
+
+    def refused(self, action: np.ndarray, rows: np.ndarray) -> None:
+        """The hands in ``rows`` tried ``action[b]`` where they are and nothing moved (what a hand
+        knows of its own commands). Only the folding learner uses it; the others ignore it."""
         ...
 
     def arrays(self) -> dict[str, np.ndarray]:

@@ -236,6 +236,9 @@ class CloneHMM:
     def initial_pattern(self) -> np.ndarray:
         return np.full((self.batch_size, self.pattern_size), 1.0 / self.pattern_size)
 
+    def refused(self, action: np.ndarray, rows: np.ndarray) -> None:
+        """Refused tries change nothing here (x(t) follows allowed actions only)."""
+
     def reset_context(self, rows: np.ndarray | None = None) -> None:
         """Forget the way so far: the next belief is the clones' occupancy."""
         for b in range(self.batch_size) if rows is None else np.flatnonzero(np.asarray(rows, bool)):

@@ -104,6 +104,9 @@ class HopfieldSequence:
     def initial_pattern(self) -> np.ndarray:
         return np.full((self.batch_size, self.pattern_size), 1.0 / self.pattern_size)
 
+    def refused(self, action: np.ndarray, rows: np.ndarray) -> None:
+        """Refused tries change nothing here (x(t) follows allowed actions only)."""
+
     def reset_context(self, rows: np.ndarray | None = None) -> None:
         """Forget the sequence so far: the activity becomes uniform (nothing predicted)."""
         if rows is None:

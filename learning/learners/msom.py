@@ -98,6 +98,9 @@ class MergeSOM:
         """The pattern before any input: uniform (nothing is known)."""
         return np.full((self.batch_size, self.config.units), 1.0 / self.config.units)
 
+    def refused(self, action: np.ndarray, rows: np.ndarray) -> None:
+        """Refused tries change nothing here (x(t) follows allowed actions only)."""
+
     def reset_context(self, rows: np.ndarray | None = None) -> None:
         """Forget the sequence so far (c = 0, as at the start of training)."""
         if rows is None:

@@ -46,6 +46,7 @@ def stage1_step(state: ReachState, world: World, goal: int) -> None:
     action = sample_untried(probs.numpy(), state.tried, active, state.rngs_explore)
     percept = world.step(action, active=active)
     gen.train(state.pattern, hidden, probs, action, percept.allowed, active)
+    learner.refused(action, active & ~percept.allowed)
     state.tried[active, action[active]] = True
     allowed = percept.allowed
     if allowed.any():

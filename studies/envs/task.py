@@ -134,6 +134,8 @@ class HapticTask:
             raise ValueError(f"action must be in 0..{self.n_actions - 1}, got {action!r}")
         percept = self.world.step(np.array([a]))
         allowed = bool(percept.allowed[0])
+        if not allowed and self.learner is not None:
+            self.learner.refused(np.array([a]), np.array([True]))
         if allowed:
             x = percept.x[:1]
             if self.learner is None:

@@ -8,7 +8,7 @@ import pytest
 from haptics.objects import draw_landmarks, parse_object
 from haptics.worlds import reference_world
 from learning.explore import BadConfig, ExploreConfig, explore
-from learning.learners import CloneConfig, MSOMConfig
+from learning.learners import CloneConfig, FoldConfig, MSOMConfig
 
 
 def maker(spec="cuboid", hand="articulated", k=4):
@@ -83,7 +83,9 @@ class _Renamed:
         return getattr(self._world, name)
 
 
-@pytest.mark.parametrize("learner", [MSOMConfig(), CloneConfig(units=100, first_fit=200)])
+@pytest.mark.parametrize(
+    "learner", [MSOMConfig(), CloneConfig(units=100, first_fit=200), FoldConfig(units=100, first_fit=200)]
+)
 def test_renaming_the_hidden_locations_changes_nothing_the_learner_does(learner):
     """No learner reads the hidden state: with the locations shuffled (issue 19), every input,
     pattern and winner is the same to the bit, and so is every figure (the hit map's columns

@@ -55,13 +55,14 @@ def stop_after(steps: int):
     ("world", "learner", "cut"),
     [
         ("reference", "clone", 130),  # after the clone HMM's first fit (100 steps), before its second
+        ("reference", "fold", 130),  # the same for the folding learner, whose walk keeps refusals too
         pytest.param("table", "msom", 40, marks=pytest.mark.mujoco),  # a physics-checked table
         pytest.param("mujoco", "msom", 90, marks=pytest.mark.mujoco),
         pytest.param("mujoco", "hopfield", 170, marks=pytest.mark.mujoco),  # in the held-out phase
     ],
 )
 def test_an_interrupted_exploration_resumes_to_the_uninterrupted_result(tmp_path, world, learner, cut):
-    model = learner_config(learner) if learner != "clone" else learner_config("clone", 10, first_fit=100)
+    model = learner_config(learner, 10, first_fit=100) if learner in ("clone", "fold") else learner_config(learner)
     config = ExploreConfig(steps=150, window=50, heldout_steps=60, learner=model)
     spec = ExploreSpec(WorldSpec(world=world, landmarks=4), (0, 1), config)
     whole = run_explore(spec).summary

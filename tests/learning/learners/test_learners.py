@@ -1,4 +1,4 @@
-"""The sequence-learner interface, its three learners, and their typed configurations."""
+"""The sequence-learner interface, its four learners, and their typed configurations."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import pytest
 
 from learning.learners import LEARNERS, as_dict, from_dict, learner_config
 from learning.learners.clone import CloneConfig, CloneHMM
+from learning.learners.fold import FoldConfig, FoldLearner
 from learning.learners.hopfield import HopfieldConfig, HopfieldSequence
 from learning.learners.msom import MergeSOM, MSOMConfig
 
@@ -17,7 +18,12 @@ CLONE = CloneConfig(units=100, first_fit=16, iterations=3)
 """Fits at steps 16 and 32, so that the contract below sees refits."""
 
 
-CONFIGS = {"msom": MSOMConfig(), "hopfield": HopfieldConfig(), "clone": CLONE}
+CONFIGS = {
+    "msom": MSOMConfig(),
+    "hopfield": HopfieldConfig(),
+    "clone": CLONE,
+    "fold": FoldConfig(units=100, first_fit=16),
+}
 
 
 def learner(name: str, seed: int = 0):
@@ -87,14 +93,15 @@ def test_the_learner_contract(name):
 
 def test_each_configuration_builds_its_learner_and_names_it():
     assert isinstance(learner("msom"), MergeSOM) and isinstance(learner("hopfield"), HopfieldSequence)
-    assert isinstance(learner("clone"), CloneHMM)
-    assert [learner_config(name).name for name in LEARNERS] == ["msom", "hopfield", "clone"]
+    assert isinstance(learner("clone"), CloneHMM) and isinstance(learner("fold"), FoldLearner)
+    assert [learner_config(name).name for name in LEARNERS] == ["msom", "hopfield", "clone", "fold"]
     with pytest.raises(ValueError, match="unknown learner"):
         learner_config("lstm")
 
 
 @pytest.mark.parametrize(
-    ("name", "side", "units"), [("msom", None, 100), ("msom", 15, 225), ("hopfield", 6, 36), ("clone", None, 400)]
+    ("name", "side", "units"),
+    [("msom", None, 100), ("msom", 15, 225), ("hopfield", 6, 36), ("clone", None, 400), ("fold", None, 400)],
 )
 def test_a_learner_is_sized_by_its_map_side_and_survives_a_round_trip(name, side, units):
     """The paper's 10 x 10 map, a Hopfield memory of N^2 units, 20 x 20 clones by default."""
