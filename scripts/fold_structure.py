@@ -24,26 +24,13 @@ from haptics.objects import draw_landmarks, parse_object
 from haptics.worlds import reference_world
 from learning.explore import ExploreConfig, explore
 from learning.learners.fold import FoldConfig, FoldLearner
-from studies.structure import minimal_quotient, structure_of
+from studies.structure import NotesHiddenStates, minimal_quotient, structure_of
 
 DEFAULT = ["cube:articulated:4", "cuboid:articulated:4", "cube:unarticulated:4"]
 
 
-class Watched(FoldLearner):
+class Watched(NotesHiddenStates, FoldLearner):
     """The folding learner, with an observer noting each step's hidden state."""
-
-    world = None
-
-    def __init__(self, *args):
-        super().__init__(*args)
-        self.true: list[list[int]] = [[] for _ in range(self.batch_size)]
-
-    def step(self, x, active=None):
-        if self.learning:
-            rows = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
-            for b in np.flatnonzero(rows):
-                self.true[b].append(int(self.world.state[b]))
-        return super().step(x, active)
 
 
 def condition(obj: str, hand: str, landmarks: str, seeds: list[int], steps: int, heldout: int) -> list[dict]:
@@ -56,15 +43,14 @@ def condition(obj: str, hand: str, landmarks: str, seeds: list[int], steps: int,
         return reference_world(box, hand, [draw_landmarks(box.n_locations, count, r) for r in rngs])
 
     def build(w, rngs):
-        Watched.world = w
-        learners["it"] = Watched(config.learner, w.input_size, len(w.action_names), rngs)
+        learners["it"] = Watched(w, config.learner, w.input_size, len(w.action_names), rngs)
         return learners["it"]
 
     start = time.time()
     result = explore(make, seeds, config, learner=build)
     learner, rows = learners["it"], []
     for b, seed in enumerate(seeds):
-        world = structure_of(Watched.world.automaton(), b)
+        world = structure_of(learner.world.automaton(), b)
         classes = minimal_quotient(world)
         labels = learner.learned[b]
         true = classes[np.array(learner.true[b])[: len(labels)]]

@@ -21,6 +21,7 @@ from learning.learners.clone import CloneModel, name_clones
 from studies.pipeline import run_explore
 from studies.reproduce import world_of
 from studies.specs import ExploreSpec
+from studies.structure import NotesHiddenStates
 
 COUNTS = {"cube": (4, 12, "all"), "cuboid": (0, 4, 12, "all")}
 """The capacity table's landmark counts (on the bare cube the ceiling is chance: nothing to find)."""
@@ -29,20 +30,8 @@ CLONES = 400
 """The clone HMM's size in the capacity study."""
 
 
-class TrueStructure(CloneHMM):
+class TrueStructure(NotesHiddenStates, CloneHMM):
     """The clone HMM with each fit replaced by the true automaton of ``world``."""
-
-    def __init__(self, world, *args):
-        super().__init__(*args)
-        self.world = world
-        self.true: list[list[int]] = [[] for _ in range(self.batch_size)]
-
-    def step(self, x, active=None):
-        if self.learning:
-            rows = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
-            for b in np.flatnonzero(rows):
-                self.true[b].append(int(self.world.state[b]))
-        return super().step(x, active)
 
     def _refit(self, b: int) -> None:
         a = np.array(self.events[b], dtype=np.int64)

@@ -63,6 +63,23 @@ def structure_of(automaton: Automaton, hand: int = 0) -> Structure:
     )  # fmt: skip
 
 
+class NotesHiddenStates:
+    """A learner mixin for observers (put it first among the bases): the world's hidden state at
+    every step the learner learns from, per hand in ``true``. The learner itself never reads it."""
+
+    def __init__(self, world, *args):
+        super().__init__(*args)
+        self.world = world
+        self.true: list[list[int]] = [[] for _ in range(self.batch_size)]
+
+    def step(self, x, active=None):
+        if self.learning:
+            rows = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
+            for b in np.flatnonzero(rows):
+                self.true[b].append(int(self.world.state[b]))
+        return super().step(x, active)
+
+
 def minimal_quotient(world: Structure) -> np.ndarray:
     """The class of each state in the coarsest partition that keeps what the hand can feel:
     states of one class feel the same, and every action from them is refused alike or felt as
