@@ -4,10 +4,11 @@ generator's actions, the reference rules), with its held-out P_max as a fraction
 ceiling beside the states the learner found at its last fit, the world's states and minimal
 quotient classes, and the purity of the learned states (the share of steps whose learned state's
 most common quotient class is their own). An observer reads the world's hidden state for this; the
-learner never does. Prints a Markdown table (one row per condition, seeds summed up) and writes a
-JSON line per seed with ``--out``.
+learner never does. Prints a Markdown table (one row per condition, seeds summed up), writes a
+JSON line per seed with ``--out``, and with ``--figure`` a confusion of learned states against
+quotient classes for each condition's first seed.
 
-    python scripts/fold_structure.py [--conditions cube:articulated:4 ...] [--seeds 5] [--out FILE]
+    python scripts/fold_structure.py [--conditions cube:articulated:4 ...] [--seeds 5] [--out FILE] [--figure PNG]
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from haptics.objects import draw_landmarks, parse_object
 from haptics.worlds import reference_world
 from learning.explore import ExploreConfig, explore
 from learning.learners.fold import FoldConfig, FoldLearner
+from studies.figures import confusion_figure
 from studies.structure import NotesHiddenStates, minimal_quotient, structure_of
 
 DEFAULT = ["cube:articulated:4", "cuboid:articulated:4", "cube:unarticulated:4"]
@@ -75,6 +77,8 @@ def condition(obj: str, hand: str, landmarks: str, seeds: list[int], steps: int,
                     == np.unique(np.stack([labels, true]), axis=1).shape[1]
                 ),
                 "wall_s": (time.time() - start) / len(seeds),
+                "labels": labels,
+                "true": true,
             }
         )
     return rows
@@ -87,20 +91,28 @@ def main(argv=None) -> int:
     p.add_argument("--steps", type=int, default=10_000)
     p.add_argument("--heldout", type=int, default=1_000)
     p.add_argument("--out", type=Path, help="append one JSON line per seed here")
+    p.add_argument("--figure", type=Path, help="draw the first seed's confusion of each condition here (PNG)")
     args = p.parse_args(argv)
     print("| object | hand | landmarks | seeds | held-out / ceiling | learned states | quotient | purity | exact |")
     print("|---|---|---|---|---|---|---|---|---|")
+    panels = []
     for spec in args.conditions:
         obj, hand, landmarks = spec.split(":")
         rows = condition(obj, hand, landmarks, list(range(args.seeds)), args.steps, args.heldout)
+        first = rows[0]
+        panels.append((f"{obj}, {hand}, {landmarks} landmarks, seed {first['seed']}", first["labels"], first["true"]))
         if args.out:
             with args.out.open("a") as f:
-                f.writelines(json.dumps(r) + "\n" for r in rows)
+                f.writelines(
+                    json.dumps({k: v for k, v in r.items() if k not in ("labels", "true")}) + "\n" for r in rows
+                )
         frac = np.array([r["fraction"] for r in rows])
         learned, sd = [r["learned"] for r in rows], frac.std(ddof=min(1, len(frac) - 1))
         print(f"| {obj} | {hand} | {landmarks} | {len(rows)} | {frac.mean():.3f} (sd {sd:.3f}) | "
               f"{min(learned)}-{max(learned)} | {rows[0]['quotient']} | {np.mean([r['purity'] for r in rows]):.3f} | "
               f"{sum(r['exact'] for r in rows)} / {len(rows)} |", flush=True)  # fmt: skip
+    if args.figure:
+        print(f"figure: {confusion_figure(panels, args.figure)}")
     return 0
 
 

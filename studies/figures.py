@@ -209,3 +209,21 @@ def capacity_figure(rows: list[dict], path: Path, clones: int) -> Path:
     )
     ax.legend(fontsize=8)
     return save(fig, path)
+
+
+def confusion_figure(panels: Sequence[tuple[str, np.ndarray, np.ndarray]], path: Path) -> Path:
+    """Learned states against the world's quotient classes, one panel per ``(title, learned, true)``
+    (a label per step each): how many steps each pair shares, on a log scale. Rows are the learned
+    states ordered by their most common class, so that an exact recovery is a diagonal and a
+    learned state that holds two classes a row with two marks."""
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 4.6), squeeze=False)
+    for ax, (title, learned, true) in zip(axes[0], panels, strict=True):
+        rows, r = np.unique(learned, return_inverse=True)
+        cols, c = np.unique(true, return_inverse=True)
+        counts = np.zeros((len(rows), len(cols)))
+        np.add.at(counts, (r, c), 1.0)
+        order = np.lexsort((-counts.max(axis=1), counts.argmax(axis=1)))
+        image = ax.imshow(np.log10(1 + counts[order]), aspect="auto", interpolation="nearest", cmap="magma_r")
+        ax.set(title=title, xlabel=f"quotient class ({len(cols)})", ylabel=f"learned state ({len(rows)})")
+        fig.colorbar(image, ax=ax, label="log10(1 + steps)")
+    return save(fig, path)
