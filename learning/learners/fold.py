@@ -126,7 +126,7 @@ class Walk:
 
     def merge(self, x: int, y: int) -> float:
         """Identify the classes of ``x`` and ``y`` and fold; the nats of the feelings identified,
-        or -1 on a contradiction (the classes are then left half-folded: use ``trial`` first)."""
+        or -1 on a contradiction (the classes are then left half-folded: use ``merge_if``)."""
         work, score = [(x, y)], 0.0
         while work:
             rx, ry = (self.find(v) for v in work.pop())
@@ -152,35 +152,39 @@ class Walk:
             score += self.info[self.symbol[rx]]
         return score
 
-    def trial(self, x: int, y: int) -> float:
-        """``merge``'s answer, with the walk left as it was."""
+    def merge_if(self, x: int, y: int, at_least: float = 0.0) -> float:
+        """``merge``'s answer; the merge is kept when it scores ``at_least`` nats (a contradiction
+        never is), else the walk is left as it was."""
         self._journal = []
         score = self.merge(x, y)
-        for array, i, old in reversed(self._journal):
-            array[i] = old
+        if score < 0 or score < at_least:
+            for array, i, old in reversed(self._journal):
+                array[i] = old
         self._journal = None
         return score
 
-    def merge_if_consistent(self, x: int, y: int) -> bool:
-        if self.trial(x, y) < 0:
-            return False
-        self.merge(x, y)
-        return True
+    def trial(self, x: int, y: int) -> float:
+        """``merge``'s answer, with the walk left as it was."""
+        return self.merge_if(x, y, at_least=np.inf)
 
 
-def learn_inverses(events, symbols, refused, starts, n_events: int) -> dict[int, int]:
+def _consecutive(events, starts) -> dict[tuple[int, int], list[int]]:
+    """Where the walk felt event ``e`` then event ``f``: the steps t before them, by ``(e, f)``."""
+    pairs: dict[tuple[int, int], list[int]] = {}
+    for t in range(len(events) - 2):
+        e, f = int(events[t + 1]), int(events[t + 2])
+        if not (starts[t + 1] or starts[t + 2]) and e >= 0 and f >= 0:
+            pairs.setdefault((e, f), []).append(t)
+    return pairs
+
+
+def learn_inverses(events, symbols, refused, starts) -> dict[int, int]:
     """Event pairs that undo each other, tested on the walk: ``f`` is ``e``'s inverse (and
     ``e`` is ``f``'s) when folding the steps before ``e`` and after ``f``, at every place the
     walk felt ``e`` then ``f``, never contradicts. Pairs of two events are tried before an event
     undoing itself (a half turn feels like an undo where the feelings are sparse), and pairs seen
     more often first."""
-    steps = len(symbols)
-    pairs: dict[tuple[int, int], list[int]] = {}
-    for t in range(steps - 2):
-        e, f = int(events[t + 1]), int(events[t + 2])
-        if starts[t + 1] or starts[t + 2] or e < 0 or f < 0:
-            continue
-        pairs.setdefault((e, f), []).append(t)
+    pairs = _consecutive(events, starts)
     inverse: dict[int, int] = {}
     for (e, f), where in sorted(pairs.items(), key=lambda kv: (kv[0][0] == kv[0][1], -len(kv[1]))):
         if e in inverse or f in inverse or (e != f and (f, e) not in pairs):
@@ -188,30 +192,26 @@ def learn_inverses(events, symbols, refused, starts, n_events: int) -> dict[int,
         if any(symbols[t] != symbols[t + 2] for t in where):
             continue
         walk = Walk(events, symbols, refused, starts, {})
-        if all(walk.merge_if_consistent(t, t + 2) for t in where) and all(
-            walk.merge_if_consistent(t, t + 2) for t in pairs.get((f, e), [])
+        if all(walk.merge_if(t, t + 2) >= 0 for t in where) and all(
+            walk.merge_if(t, t + 2) >= 0 for t in pairs.get((f, e), [])
         ):
             inverse[e], inverse[f] = f, e
     return inverse
 
 
-def fold(events, symbols, refused, starts, n_events: int, config: FoldConfig) -> np.ndarray:
+def fold(events, symbols, refused, starts, config: FoldConfig) -> np.ndarray:
     """The learned state (a class label) of every step of the walk.
 
     ``events[t]`` led to step t (-1: none), ``symbols[t]`` is its feeling, ``refused[t]`` the
     bit mask of the actions refused at step t, ``starts[t]`` true where a new sequence began."""
-    inverse = learn_inverses(events, symbols, refused, starts, n_events)
+    inverse = learn_inverses(events, symbols, refused, starts)
     walk = Walk(events, symbols, refused, starts, inverse)
-    for t in range(len(symbols) - 2):  # every e then inverse(e) returns: fold it at once
-        e, f = int(events[t + 1]), int(events[t + 2])
-        if not (starts[t + 1] or starts[t + 2]) and e >= 0 and inverse.get(e) == f:
-            walk.merge_if_consistent(t, t + 2)
+    for t in sorted(t for (e, f), where in _consecutive(events, starts).items() if inverse.get(e) == f for t in where):
+        walk.merge_if(t, t + 2)  # every e then inverse(e) returns: fold it at once
     while True:
         merged = 0
-        for pair in _candidates(walk, config):
-            x, y = pair
-            if walk.find(x) != walk.find(y) and walk.trial(x, y) >= config.evidence:
-                walk.merge(x, y)
+        for x, y in _candidates(walk, config):
+            if walk.find(x) != walk.find(y) and walk.merge_if(x, y, config.evidence) >= config.evidence:
                 merged += 1
         if not merged:
             return walk.labels()
@@ -281,9 +281,9 @@ class FoldLearner(CloneHMM):
         a = np.array(self.events[b], dtype=np.int64)
         s = np.array(self.felt[b], dtype=np.int64)
         events = np.where(a >= self.n_events, -1, a)  # no event felt: no edge
-        labels = fold(events, s, np.array(self.refusals[b]), np.array(self.starts[b]), self.n_events, self.config)
-        starts, n_symbols = np.array(self.starts[b]), len(self.symbols[b])
-        model, z = model_of(labels, a, s, starts, n_symbols, self.n_events, self.config.units)
+        starts = np.array(self.starts[b])
+        labels = fold(events, s, np.array(self.refusals[b]), starts, self.config)
+        model, z = model_of(labels, a, s, starts, len(self.symbols[b]), self.n_events, self.config.units)
         model.unit = name_clones(z, np.array(self.winners[b]), len(model.prior), self.config.units)
         self.models[b] = model
         self.learned[b] = labels

@@ -81,7 +81,7 @@ def test_inverse_events_learnt_from_the_walk_are_the_worlds():
     for hand in ("articulated", "unarticulated"):
         world = cube(4, hand)
         events, felt, refused, _ = uniform_walk(world, 4000, np.random.default_rng(1))
-        learnt = learn_inverses(events, felt, refused, np.zeros(len(felt), bool), world.next.shape[1])
+        learnt = learn_inverses(events, felt, refused, np.zeros(len(felt), bool))
         true = {}
         for a in range(world.next.shape[1]):
             from_a = np.flatnonzero(world.next[:, a] >= 0)
@@ -97,7 +97,7 @@ def test_the_learned_automaton_is_the_minimal_quotient_with_twelve_landmarks():
     every true class one learned state."""
     world = cube(12)
     events, felt, refused, states = uniform_walk(world, 8000, np.random.default_rng(2))
-    labels = fold(events, felt, refused, np.zeros(len(felt), bool), world.next.shape[1], FoldConfig())
+    labels = fold(events, felt, refused, np.zeros(len(felt), bool), FoldConfig())
     true = minimal_quotient(world)[states]
     pairs = np.unique(np.stack([labels, true]), axis=1)
     assert len(np.unique(labels)) == len(np.unique(true)) == pairs.shape[1] == 192
