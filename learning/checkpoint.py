@@ -66,11 +66,16 @@ def reach_arrays(state: ReachState) -> tuple[dict[str, np.ndarray], dict]:
         "history_reward": state.history_reward,
         "uniform_buffer": state.uniforms.buffer,
         "uniform_position": state.uniforms.position,
+        "felt_steps": state.felt_steps,
+        "goal_step": state.goal_step,
+        "first_step": state.first_step,
     }
     for prefix, net in (("gen", state.generator.net), ("actor", state.actor), ("critic", state.critic)):
         arrays.update({f"{prefix}_{k}": v.numpy() for k, v in net.tensors().items()})
     if state.frozen:
         arrays.update({"previous": state.cache.previous, "g": state.g, "start_g": state.start_g})
+        if state.plan is not None:
+            arrays.update({"plan": state.plan, "plan_start": state.plan_start})
     facts = {
         "format": REACH_FORMAT,
         "config": state.config.as_dict(),
@@ -107,6 +112,10 @@ def restore_reach(state: ReachState, arrays: dict[str, np.ndarray], facts: dict)
             current = getattr(state, name)
             _check_shape(name, arrays[name], current)
             current[...] = arrays[name]
+        for name in ("felt_steps", "goal_step", "first_step"):  # absent from checkpoints before the planner
+            if name in arrays:
+                _check_shape(name, arrays[name], getattr(state, name))
+                getattr(state, name)[...] = arrays[name]
         for prefix, net in (("gen", state.generator.net), ("actor", state.actor), ("critic", state.critic)):
             _load_net(net, arrays, prefix)
     except (KeyError, ValueError) as e:
@@ -120,6 +129,10 @@ def restore_reach(state: ReachState, arrays: dict[str, np.ndarray], facts: dict)
         state.uniforms.position[...] = arrays["uniform_position"]
     if facts["frozen"]:
         state.learner.learning = state.generator.learning = False
+        if state.config.mode == "plan":
+            if "plan" not in arrays:
+                raise BadCheckpoint("a checkpoint of the plan mode after stage 1 without its plan")
+            state.plan, state.plan_start = arrays["plan"].copy(), arrays["plan_start"].copy()
         build_frozen(state)
         state.cache.previous[...] = arrays["previous"]
         state.g[...] = arrays["g"]

@@ -5,10 +5,12 @@ ceiling beside the states the learner found at its last fit, the world's states 
 quotient classes, and the purity of the learned states (the share of steps whose learned state's
 most common quotient class is their own). An observer reads the world's hidden state for this; the
 learner never does. Prints a Markdown table (one row per condition, seeds summed up), writes a
-JSON line per seed with ``--out``, and with ``--figure`` a confusion of learned states against
-quotient classes for each condition's first seed.
+JSON line per seed with ``--out``, with ``--figure`` a confusion of learned states against
+quotient classes for each condition's first seed, and with ``--graph`` the learned graph beside
+the quotient's for the same runs.
 
-    python scripts/fold_structure.py [--conditions cube:articulated:4 ...] [--seeds 5] [--out FILE] [--figure PNG]
+    python scripts/fold_structure.py [--conditions cube:articulated:4 ...] [--seeds 5] [--out FILE]
+        [--figure PNG] [--graph PNG]
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ from haptics.objects import draw_landmarks, parse_object
 from haptics.worlds import reference_world
 from learning.explore import ExploreConfig, explore
 from learning.learners.fold import FoldConfig, FoldLearner
-from studies.figures import confusion_figure
+from studies.figures import confusion_figure, graph_figure
 from studies.structure import NotesHiddenStates, minimal_quotient, structure_of
 
 DEFAULT = ["cube:articulated:4", "cuboid:articulated:4", "cube:unarticulated:4"]
@@ -79,6 +81,7 @@ def condition(obj: str, hand: str, landmarks: str, seeds: list[int], steps: int,
                 "wall_s": (time.time() - start) / len(seeds),
                 "labels": labels,
                 "true": true,
+                "starts": np.array(learner.starts[b][: len(labels)]),
             }
         )
     return rows
@@ -92,20 +95,22 @@ def main(argv=None) -> int:
     p.add_argument("--heldout", type=int, default=1_000)
     p.add_argument("--out", type=Path, help="append one JSON line per seed here")
     p.add_argument("--figure", type=Path, help="draw the first seed's confusion of each condition here (PNG)")
+    p.add_argument("--graph", type=Path, help="draw the first seed's learned and quotient graphs here (PNG)")
     args = p.parse_args(argv)
     print("| object | hand | landmarks | seeds | held-out / ceiling | learned states | quotient | purity | exact |")
     print("|---|---|---|---|---|---|---|---|---|")
-    panels = []
+    panels, graphs = [], []
     for spec in args.conditions:
         obj, hand, landmarks = spec.split(":")
         rows = condition(obj, hand, landmarks, list(range(args.seeds)), args.steps, args.heldout)
         first = rows[0]
-        panels.append((f"{obj}, {hand}, {landmarks} landmarks, seed {first['seed']}", first["labels"], first["true"]))
+        title = f"{obj}, {hand}, {landmarks} landmarks, seed {first['seed']}"
+        panels.append((title, first["labels"], first["true"]))
+        graphs.append((title, first["labels"], first["true"], first["starts"]))
         if args.out:
             with args.out.open("a") as f:
-                f.writelines(
-                    json.dumps({k: v for k, v in r.items() if k not in ("labels", "true")}) + "\n" for r in rows
-                )
+                kept = ({k: v for k, v in r.items() if k not in ("labels", "true", "starts")} for r in rows)
+                f.writelines(json.dumps(r) + "\n" for r in kept)
         frac = np.array([r["fraction"] for r in rows])
         learned, sd = [r["learned"] for r in rows], frac.std(ddof=min(1, len(frac) - 1))
         print(f"| {obj} | {hand} | {landmarks} | {len(rows)} | {frac.mean():.3f} (sd {sd:.3f}) | "
@@ -113,6 +118,8 @@ def main(argv=None) -> int:
               f"{sum(r['exact'] for r in rows)} / {len(rows)} |", flush=True)  # fmt: skip
     if args.figure:
         print(f"figure: {confusion_figure(panels, args.figure)}")
+    if args.graph:
+        print(f"graph: {graph_figure(graphs, args.graph)}")
     return 0
 
 

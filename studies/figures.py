@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")  # never a window
 import matplotlib.pyplot as plt
 import numpy as np
+from scipy.sparse.csgraph import shortest_path
 
 HAND_STYLE = {"articulated": ("tab:blue", "o"), "unarticulated": ("tab:orange", "s")}
 
@@ -226,4 +227,71 @@ def confusion_figure(panels: Sequence[tuple[str, np.ndarray, np.ndarray]], path:
         image = ax.imshow(np.log10(1 + counts[order]), aspect="auto", interpolation="nearest", cmap="magma_r")
         ax.set(title=title, xlabel=f"quotient class ({len(cols)})", ylabel=f"learned state ({len(rows)})")
         fig.colorbar(image, ax=ax, label="log10(1 + steps)")
+    return save(fig, path)
+
+
+def _walk_graph(labels: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The nodes (labels, sorted) and the undirected adjacency of the steps taken between them."""
+    nodes, z = np.unique(labels, return_inverse=True)
+    link = ~np.asarray(starts, bool)[1:]
+    adjacency = np.zeros((len(nodes), len(nodes)), bool)
+    adjacency[z[:-1][link], z[1:][link]] = True
+    return nodes, adjacency | adjacency.T
+
+
+def _layout(adjacency: np.ndarray) -> np.ndarray:
+    """Positions in the plane by classical scaling of the graph's shortest-path distances (a
+    node unreachable from another is put one step beyond the farthest)."""
+    d = shortest_path(adjacency.astype(float), unweighted=True, directed=False)
+    d[~np.isfinite(d)] = np.nanmax(np.where(np.isfinite(d), d, np.nan)) + 1
+    n = len(d)
+    j = np.eye(n) - 1.0 / n
+    w, v = np.linalg.eigh(-0.5 * j @ (d**2) @ j)
+    top = np.argsort(w)[::-1][:2]
+    return v[:, top] * np.sqrt(np.maximum(w[top], 0.0))
+
+
+def _edges(ax, xy: np.ndarray, adjacency: np.ndarray, colour="0.8") -> None:
+    i, j = np.nonzero(np.triu(adjacency, 1))
+    ax.plot(np.stack([xy[i, 0], xy[j, 0]]), np.stack([xy[i, 1], xy[j, 1]]), "-", color=colour, lw=0.5, zorder=1)
+
+
+def graph_figure(panels: Sequence[tuple[str, np.ndarray, np.ndarray, np.ndarray]], path: Path) -> Path:
+    """The learned graph and the world's quotient graph, one row per ``(title, learned, true,
+    starts)`` (a label per step each; ``starts`` true where a sequence began). Each graph is the
+    steps taken between its states. Left, the learned graph laid out by classical scaling of its
+    own path lengths; middle, the same graph with each learned state put where the quotient's
+    layout has the class most of its steps were in (jittered), its edges red where they join
+    classes the quotient does not; right, the quotient's graph. A class is coloured by its angle
+    in the quotient's layout and a learned state by its class's colour: a recovered structure
+    shows the same colours in the same arrangement, and the middle panel without red."""
+    fig, axes = plt.subplots(len(panels), 3, figsize=(15, 5 * len(panels)), squeeze=False)
+    rng = np.random.default_rng(0)
+    for row, (title, learned, true, starts) in zip(axes, panels, strict=True):
+        classes, true_adj = _walk_graph(true, starts)
+        at = _layout(true_adj)
+        angle = (np.arctan2(at[:, 1], at[:, 0]) / (2 * np.pi)) % 1.0
+        colours = plt.cm.hsv(angle)
+        states, learned_adj = _walk_graph(learned, starts)
+        majority = np.searchsorted(classes, [np.bincount(true[learned == s]).argmax() for s in states])
+        spread = 0.02 * np.ptp(at, axis=0).max()
+        placed = (
+            at[majority] + rng.normal(0.0, spread, (len(states), 2)) * (np.bincount(majority)[majority] > 1)[:, None]
+        )
+        foreign = learned_adj & ~true_adj[np.ix_(majority, majority)] & (majority[:, None] != majority[None, :])
+        own = _layout(learned_adj)
+        _edges(row[0], own, learned_adj)
+        _edges(row[1], placed, learned_adj & ~foreign)
+        _edges(row[1], placed, foreign, "red")
+        _edges(row[2], at, true_adj)
+        n_foreign = int(np.triu(foreign, 1).sum())
+        for ax, xy, c, name in (
+            (row[0], own, colours[majority], f"learned graph ({len(states)} states)"),
+            (row[1], placed, colours[majority], f"placed at their classes ({n_foreign} foreign edges)"),
+            (row[2], at, colours, f"quotient graph ({len(classes)} classes)"),
+        ):
+            ax.scatter(xy[:, 0], xy[:, 1], s=14, c=c, edgecolors="k", linewidths=0.3, zorder=2)
+            ax.set(title=name, xticks=[], yticks=[])
+            ax.set_aspect("equal", adjustable="datalim")
+        row[0].set_ylabel(title)
     return save(fig, path)

@@ -217,7 +217,10 @@ def run_reach(
         ckpt.restore_reach(state, arrays, facts)
         world.restore(snapshot)
     context = {**reach_context(spec, factory), **(context or {})}
-    context["engine"] = "compiled" if engine.usable(world) and config.learner.name == "msom" else "torch"
+    if config.mode == "plan":
+        context["engine"] = "planner"
+    else:
+        context["engine"] = "compiled" if engine.usable(world) and config.learner.name == "msom" else "torch"
     saver = Saver(
         checkpoint, world, ckpt.reach_arrays, {"spec": reach_as_dict(spec), "context": context}, checkpoint_every
     )

@@ -294,6 +294,20 @@ class CloneHMM:
         pattern[b] = 0.0
         pattern[b, model.unit[q]] = f
 
+    def refit(self, b: int, marked: np.ndarray | None = None) -> None:
+        """Fit hand ``b``'s model to everything it has felt (also while frozen: the planner's
+        final fit at the end of stage 1); its belief starts afresh. ``marked`` steps felt
+        something x(t) does not carry (the goal's reward): the clone HMM ignores them."""
+        if self.felt[b]:
+            self._refit(b)
+        self.belief[b] = None
+
+    def walk_states(self, b: int) -> np.ndarray:
+        """The clone of every step hand ``b`` felt, under its current model (the Viterbi path)."""
+        if self.models[b] is None:
+            raise ValueError(f"hand {b} has no model yet (no fit)")
+        return viterbi(self.models[b], np.array(self.events[b], dtype=np.int64), np.array(self.felt[b], dtype=np.int64))
+
     def _refit(self, b: int) -> None:
         a = np.array(self.events[b], dtype=np.int64)
         s = np.array(self.felt[b], dtype=np.int64)

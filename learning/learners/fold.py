@@ -66,6 +66,9 @@ class FoldConfig:
     merges elsewhere have shrunk it."""
     last_fit: int = 0
     """No fit after this many steps (0: no limit)."""
+    one_start: bool = False
+    """Every sequence begins at one place (the RL start of goal-oriented learning): the first
+    steps of sequences that began with the same event are taken to be one state."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -208,6 +211,11 @@ def fold(events, symbols, refused, starts, config: FoldConfig) -> np.ndarray:
     walk = Walk(events, symbols, refused, starts, inverse)
     for t in sorted(t for (e, f), where in _consecutive(events, starts).items() if inverse.get(e) == f for t in where):
         walk.merge_if(t, t + 2)  # every e then inverse(e) returns: fold it at once
+    if config.one_start:
+        first: dict[int, int] = {}
+        for t in np.flatnonzero(starts):
+            if events[t] >= 0:
+                walk.merge_if(first.setdefault(int(events[t]), int(t)), int(t), 0.0)
     while True:
         merged = 0
         for x, y in _candidates(walk, config):
@@ -256,6 +264,9 @@ class FoldLearner(CloneHMM):
         self._fresh = np.ones(batch, bool)
         self.learned: list[np.ndarray | None] = [None] * batch
         """Per hand: the learned state (a class label) of every step at the last fit, for observers."""
+        self.entry: list[np.ndarray | None] = [None] * batch
+        """Per hand, with ``one_start``: ``[events + 1, clones]`` how often a sequence's first
+        step, felt after each event, was each clone (the belief a sequence starts from)."""
 
     def refused(self, action: np.ndarray, rows: np.ndarray) -> None:
         if not self.learning:
@@ -269,25 +280,66 @@ class FoldLearner(CloneHMM):
         self._fresh[slice(None) if rows is None else np.asarray(rows, bool)] = True
 
     def step(self, x: np.ndarray, active: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        rows = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
         if self.learning:
-            rows = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
             for b in np.flatnonzero(rows):
                 self.refusals[b].append(0)
                 self.starts[b].append(bool(self._fresh[b]))
-            self._fresh[rows] = False
-        return super().step(x, active)
+        out = super().step(x, active)
+        self._fresh[rows] = False
+        return out
 
-    def _refit(self, b: int) -> None:
+    def _filter(self, b: int, event: int, symbol: int | None, pattern: np.ndarray, restart: bool = False) -> None:
+        """The clone HMM's filter; with ``one_start``, a sequence's first step starts from where
+        first steps after this event were (``entry``), not from every clone of its feeling."""
+        model, entry = self.models[b], self.entry[b]
+        known = entry is not None and symbol is not None and symbol < len(model.start) - 1
+        if self._fresh[b] and not restart and known:
+            q = model.clones(symbol)
+            f = entry[event, q]
+            if f.sum() > 0:
+                f = f / f.sum()
+                self.belief[b] = (symbol, f)
+                pattern[b] = 0.0
+                pattern[b, model.unit[q]] = f
+                return
+        super()._filter(b, event, symbol, pattern, restart)
+
+    def refit(self, b: int, marked: np.ndarray | None = None) -> None:
+        """The clone HMM's, except that ``marked`` steps (the goal's reward felt there) are never
+        one state with unmarked ones: an automaton that also explains where the goal was felt."""
+        if self.felt[b]:
+            self._refit(b, marked)
+        self.belief[b] = None
+
+    def _refit(self, b: int, marked: np.ndarray | None = None) -> None:
         a = np.array(self.events[b], dtype=np.int64)
         s = np.array(self.felt[b], dtype=np.int64)
         events = np.where(a >= self.n_events, -1, a)  # no event felt: no edge
         starts = np.array(self.starts[b])
-        labels = fold(events, s, np.array(self.refusals[b]), starts, self.config)
+        felt = s.copy()
+        if marked is not None and len(marked):
+            felt[np.asarray(marked, dtype=np.int64)] += len(self.symbols[b])  # a feeling of its own
+        labels = fold(events, felt, np.array(self.refusals[b]), starts, self.config)
         model, z = model_of(labels, a, s, starts, len(self.symbols[b]), self.n_events, self.config.units)
+        if self.config.one_start:
+            entry = np.zeros((self.n_events + 1, len(model.prior)))
+            np.add.at(entry, (a[starts], z[starts]), 1.0)
+            self.entry[b] = entry
         model.unit = name_clones(z, np.array(self.winners[b]), len(model.prior), self.config.units)
         self.models[b] = model
         self.learned[b] = labels
         self.fits[b] += 1
+
+    def walk_states(self, b: int) -> np.ndarray:
+        """The clone of every step under the model of the last fit (``model_of``'s, exactly)."""
+        if self.learned[b] is None:
+            raise ValueError(f"hand {b} has no fit in this process (a loaded learner keeps no labels)")
+        a, s = np.array(self.events[b], dtype=np.int64), np.array(self.felt[b], dtype=np.int64)
+        k = len(self.learned[b])
+        starts = np.array(self.starts[b][:k])
+        n_symbols = len(self.models[b].start) - 1
+        return model_of(self.learned[b], a[:k], s[:k], starts, n_symbols, self.n_events, self.config.units)[1]
 
     def arrays(self) -> dict[str, np.ndarray]:
         out = super().arrays()
@@ -296,7 +348,11 @@ class FoldLearner(CloneHMM):
         for b in range(self.batch_size):
             k = len(self.refusals[b])
             extra[b, :, :k] = [self.refusals[b], self.starts[b]]
-        return {**out, "walk": extra, "fresh": self._fresh.copy()}
+        entry = np.zeros((self.batch_size, self.n_events + 1, self.config.units))
+        for b in range(self.batch_size):
+            if self.entry[b] is not None:
+                entry[b, :, : self.entry[b].shape[1]] = self.entry[b]
+        return {**out, "walk": extra, "fresh": self._fresh.copy(), "entry": entry}
 
     def load(self, arrays: dict[str, np.ndarray]) -> None:
         super().load(arrays)
@@ -305,6 +361,10 @@ class FoldLearner(CloneHMM):
             self.refusals[b] = [int(v) for v in arrays["walk"][b, 0, :k]]
             self.starts[b] = [bool(v) for v in arrays["walk"][b, 1, :k]]
         self._fresh = arrays["fresh"].copy()
+        for b in range(self.batch_size):
+            model = self.models[b]
+            has = "entry" in arrays and model is not None and self.config.one_start
+            self.entry[b] = arrays["entry"][b, :, : len(model.prior)].copy() if has else None
 
 
 def model_of(labels, a, s, starts, n_symbols: int, n_events: int, units: int) -> tuple[CloneModel, np.ndarray]:

@@ -10,14 +10,19 @@ from learning import learners
 from learning.generator import GeneratorConfig
 from learning.learners import LearnerConfig
 
-MODES = ("paper", "paper-literal", "improved")
+MODES = ("paper", "paper-literal", "improved", "plan")
 """Behaviour policies: ``paper`` softmax(z * g) with z the actor's logits and g the generator's
 probabilities (docs/model.md section 7); ``paper-literal`` softmax(softmax(z) * g), the printed
 formula read as two probability vectors; ``improved`` softmax(z + log g), the generator as a
-log-prior, with an on-policy gradient and larger learning rates."""
+log-prior, with an on-policy gradient and larger learning rates; ``plan`` no actor-critic: the
+fewest expected attempts on the automaton the learner learned (``learning.reach.planner``)."""
 
-LEARNING_RATES = {"paper": (1e-5, 1e-4), "paper-literal": (1e-5, 1e-4), "improved": (1e-3, 1e-3)}
-"""(actor, critic) learning rates of each mode: the paper's, and those of the improved mode."""
+PLANNING_LEARNERS = ("clone", "fold")
+"""The learners that learn an automaton the ``plan`` mode can plan on."""
+
+LEARNING_RATES = {"paper": (1e-5, 1e-4), "paper-literal": (1e-5, 1e-4), "improved": (1e-3, 1e-3), "plan": (0.0, 0.0)}
+"""(actor, critic) learning rates of each mode: the paper's, those of the improved mode, and none
+for the planner (its actor and critic are never used)."""
 
 
 NET_DTYPE = torch.float32
@@ -60,6 +65,11 @@ class ReachConfig:
             raise BadReachConfig(f"learner must be a learner configuration (learning.learners), got {self.learner!r}")
         if self.mode not in MODES:
             raise BadReachConfig(f"unknown mode {self.mode!r}; modes are {', '.join(MODES)}")
+        if self.mode == "plan" and self.learner.name not in PLANNING_LEARNERS:
+            raise BadReachConfig(
+                f"mode 'plan' plans on a learned automaton; the {self.learner.name} learner has none "
+                f"(use one of: {', '.join(PLANNING_LEARNERS)})"
+            )
         if self.epochs < 1:
             raise BadReachConfig(f"epochs must be at least 1, got {self.epochs}")
         if not 0 <= self.representation_epochs <= self.epochs:
@@ -101,5 +111,7 @@ epochs of about 50 executed actions), so that the map settles before it freezes.
 
 
 def reach_learner(name: str, side: int | None = None) -> LearnerConfig:
-    """Learner ``name`` configured for goal-oriented learning (``side`` x ``side`` units)."""
-    return learners.learner_config(name, side, **({"decay_steps": REACH_MSOM_DECAY} if name == "msom" else {}))
+    """Learner ``name`` configured for goal-oriented learning (``side`` x ``side`` units): the
+    MSOM decays over stage 1, and the folding learner knows that every epoch begins at the RL start."""
+    extra = {"msom": {"decay_steps": REACH_MSOM_DECAY}, "fold": {"one_start": True}}.get(name, {})
+    return learners.learner_config(name, side, **extra)

@@ -12,7 +12,7 @@ from learning.learners import MergeSOM
 from learning.reach import compiled as engine
 from learning.reach.config import ReachConfig
 from learning.reach.stage1 import freeze, stage1_step
-from learning.reach.stage2 import stage2_step
+from learning.reach.stage2 import plan_step, stage2_step
 from learning.reach.state import ReachResult, ReachState, new_state
 from learning.seeding import streams
 
@@ -41,14 +41,17 @@ def run(
                 freeze(state)
                 continue
         elif (state.epoch < cfg.epochs).any():
-            if compiled is not False and engine.usable(world) and isinstance(state.learner, MergeSOM):
+            if cfg.mode == "plan":
+                plan_step(state, world, goal)
+            elif compiled is not False and engine.usable(world) and isinstance(state.learner, MergeSOM):
                 engine.run_stage2(state, world, goal, progress=progress, checkpoint=checkpoint, stop=stop)
                 break
-            if compiled:
-                raise RuntimeError(
-                    "the compiled stage-2 loop cannot run here (not a table world, not the MSOM, or no compiler)"
-                )
-            stage2_step(state, world, goal)
+            else:
+                if compiled:
+                    raise RuntimeError(
+                        "the compiled stage-2 loop cannot run here (not a table world, not the MSOM, or no compiler)"
+                    )
+                stage2_step(state, world, goal)
         else:
             break
         if progress is not None:

@@ -12,6 +12,7 @@ from learning.learners import FrozenMSOM, MergeSOM
 from learning.learners.frozen import FrozenLearner
 from learning.networks import BatchedMLP
 from learning.reach.config import NET_DTYPE
+from learning.reach.planner import plan_tables
 from learning.reach.state import ReachState
 
 
@@ -41,6 +42,7 @@ def rewards(world: World, goal: int, active: np.ndarray) -> tuple[np.ndarray, np
 def stage1_step(state: ReachState, world: World, goal: int) -> None:
     """One attempt of every hand still in stage 1: exploration that trains learner and generator."""
     active = state.epoch < state.config.representation_epochs
+    at_start = state.attempts == state.tried.sum(axis=1)  # every try this epoch refused, none repeated
     gen, learner = state.generator, state.learner
     hidden, probs = gen.forward(state.pattern)
     action = sample_untried(probs.numpy(), state.tried, active, state.rngs_explore)
@@ -53,20 +55,31 @@ def stage1_step(state: ReachState, world: World, goal: int) -> None:
         pattern, _ = learner.step(percept.x, active=allowed)
         state.pattern[allowed] = pattern[allowed]
         state.tried[allowed] = False
+        state.felt_steps[allowed] += 1
+        first = np.flatnonzero(allowed & at_start)
+        state.first_step[first, state.epoch[first]] = state.felt_steps[first] - 1
     state.attempts[active] += 1
     at_goal, r = rewards(world, goal, active)
+    felt = np.flatnonzero(at_goal)
+    state.goal_step[felt, state.epoch[felt]] = state.felt_steps[felt] - 1
     state.reward[active] += r[active]
     end_epochs(state, world, at_goal, active)
 
 
 def freeze(state: ReachState) -> None:
-    """End of stage 1: learner and generator stop learning (Algorithm 1, line 3).
+    """End of stage 1: learner and generator stop learning (Algorithm 1, line 3); in the
+    ``plan`` mode the planner reads the learner's automaton (``learning.reach.planner``).
 
     From here on a frozen MSOM answers from a cache (``FrozenMSOM``), which also keeps the
     frozen generator's output for each pattern it has seen.
     """
     state.learner.learning = False
     state.generator.learning = False
+    if state.config.mode == "plan":
+        cap = state.config.max_attempts
+        state.plan, state.plan_start = plan_tables(
+            state.learner, state.goal_step, state.first_step, state.tried.shape[1], cap
+        )
     build_frozen(state)
 
 

@@ -64,3 +64,28 @@ def stage2_step(state: ReachState, world: World, goal: int) -> None:
     if ended is not None:
         state.cache.reset(ended)
         state.g[ended] = state.start_g[ended]
+
+
+def plan_step(state: ReachState, world: World, goal: int) -> None:
+    """One attempt of every hand in stage 2 of the ``plan`` mode: the untried action with the
+    fewest expected attempts to the goal under the learner's belief (``learning.reach.planner``)."""
+    cfg = state.config
+    active = (state.epoch >= cfg.representation_epochs) & (state.epoch < cfg.epochs)
+    cost = np.einsum("bu,bau->ba", state.pattern, state.plan)
+    at_start = state.attempts == state.tried.sum(axis=1)  # no move yet this epoch
+    cost[at_start] = state.plan_start[at_start]
+    cost[state.tried] = np.inf
+    best = cost <= cost.min(axis=1, keepdims=True) + 1e-9  # all tried: all alike
+    action = sample(best.astype(np.float64), state.uniforms.draw(active))
+    percept = world.step(action, active=active)
+    state.tried[active, action[active]] = True
+    if percept.allowed.any():
+        idx, patterns, _, _ = state.cache.step(percept.x, percept.allowed)
+        state.pattern[idx] = patterns
+        state.tried[idx] = False
+    at_goal, r = rewards(world, goal, active)
+    state.attempts[active] += 1
+    state.reward[active] += r[active]
+    ended = end_epochs(state, world, at_goal, active)
+    if ended is not None:
+        state.cache.reset(ended)

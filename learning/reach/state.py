@@ -69,6 +69,14 @@ class ReachState:
     """``[B, epochs]`` attempts of each finished epoch."""
     history_reward: np.ndarray
     """``[B, epochs]`` reward of each finished epoch."""
+    felt_steps: np.ndarray | None = None
+    """``[B]`` steps the learner has been shown (allowed attempts) in stage 1."""
+    goal_step: np.ndarray | None = None
+    """``[B, representation_epochs]`` the learner's step at which each stage-1 epoch felt the
+    goal (the reward), -1 where it did not: what the planner learns the goal from."""
+    first_step: np.ndarray | None = None
+    """``[B, representation_epochs]`` the learner's step of each stage-1 epoch's first move from
+    the RL start, -1 where it made none."""
     frozen: bool = False
     cache: FrozenMSOM | FrozenLearner | None = None
     """Stage 2: the frozen learner (and generator): the MSOM as a cache, any other computed."""
@@ -80,6 +88,11 @@ class ReachState:
     """Stage 2: the draws that sample actions, from ``rngs_rl``."""
     generator32: BatchedMLP | None = None
     """Stage 2: the frozen generator in the networks' precision."""
+    plan: np.ndarray | None = None
+    """Stage 2 of the ``plan`` mode: ``[B, A, n]`` expected attempts to the goal per action and
+    unit (``learning.reach.planner``)."""
+    plan_start: np.ndarray | None = None
+    """Stage 2 of the ``plan`` mode: ``[B, A]`` the same at the RL start, before the first move."""
 
 
 def new_state(world: World, seeds: Sequence[int], config: ReachConfig) -> ReachState:
@@ -105,6 +118,9 @@ def new_state(world: World, seeds: Sequence[int], config: ReachConfig) -> ReachS
         history_attempts=np.zeros((batch, config.epochs), dtype=np.int32),
         history_reward=np.zeros((batch, config.epochs), dtype=np.int32),
         uniforms=Uniforms([r.rl for r in rng]),
+        felt_steps=np.zeros(batch, dtype=np.int64),
+        goal_step=np.full((batch, config.representation_epochs), -1, dtype=np.int64),
+        first_step=np.full((batch, config.representation_epochs), -1, dtype=np.int64),
     )
 
 

@@ -167,3 +167,15 @@ def test_same_results_compares_results_and_lists_what_only_the_layout_changed(tm
     r = subprocess.run([sys.executable, str(ROOT / "scripts" / "same_results.py"), "compare", str(a), str(c)],
                        capture_output=True, text=True, env=ENV)  # fmt: skip
     assert r.returncode == 1 and "p_max.mean: 0.5 != 0.6" in r.stdout
+
+
+def test_fold_structure_tabulates_the_states_found_and_draws_them(tmp_path):
+    """Every square a landmark: the row names the cube's 192 quotient classes, and both figures are written."""
+    out = script(
+        "fold_structure.py",
+        *("--conditions", "cube:articulated:all", "--seeds", "1", "--steps", "1500", "--heldout", "100"),
+        *("--figure", str(tmp_path / "confusion.png"), "--graph", str(tmp_path / "graph.png")),
+    )
+    row = next(line for line in out.splitlines() if line.startswith("| cube | articulated | all | 1 |"))
+    assert row.split("|")[7].strip() == "192"
+    assert (tmp_path / "confusion.png").stat().st_size > 10_000 and (tmp_path / "graph.png").stat().st_size > 10_000

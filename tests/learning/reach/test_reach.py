@@ -14,6 +14,7 @@ from haptics.objects import draw_landmarks, parse_object
 from haptics.worlds import reference_world
 from learning import checkpoint as ckpt
 from learning.learners.clone import CloneConfig, CloneHMM
+from learning.learners.fold import FoldConfig
 from learning.learners.hopfield import HopfieldSequence
 from learning.networks import BatchedMLP
 from learning.reach import (
@@ -293,14 +294,18 @@ def test_the_literal_reading_caps_every_action_below_a_quarter():
     check()
 
 
-@pytest.mark.parametrize("learner", ["hopfield", "clone"])
+@pytest.mark.parametrize(("learner", "mode"), [("hopfield", "improved"), ("clone", "improved"), ("fold", "plan")])
 @pytest.mark.parametrize("stage", [1, 2])
-def test_another_learners_run_resumes_to_the_same_result(tmp_path, stage, learner):
+def test_another_learners_run_resumes_to_the_same_result(tmp_path, stage, learner, mode):
     """The learner interface carries through goal-oriented learning and its checkpoints (the
-    clone HMM fits at 16 and 32 steps, on both sides of the stage-1 checkpoint)."""
+    clone HMM and the folding learner fit at 16 and 32 steps, on both sides of the stage-1
+    checkpoint; the planner's tables are saved after it)."""
     seeds = [0, 1]
-    model = CloneConfig(units=100, first_fit=16, iterations=3) if learner == "clone" else reach_learner(learner)
-    cfg = ReachConfig(epochs=10, representation_epochs=4, max_attempts=30, learner=model, mode="improved")
+    model = {
+        "clone": CloneConfig(units=100, first_fit=16, iterations=3),
+        "fold": FoldConfig(units=100, first_fit=16, one_start=True),
+    }.get(learner) or reach_learner(learner)
+    cfg = ReachConfig(epochs=10, representation_epochs=4, max_attempts=30, learner=model, mode=mode)
     world = cube_world(seeds)
     world.reset("rl")
     whole = run(new_state(world, seeds, cfg), world)  # stage 2 on the torch path: no compiled MSOM loop
@@ -319,8 +324,10 @@ def test_another_learners_run_resumes_to_the_same_result(tmp_path, stage, learne
     save(state, world, tmp_path)
     resumed_state, world2 = resume(tmp_path, seeds)
     assert isinstance(resumed_state.learner, HopfieldSequence if learner == "hopfield" else CloneHMM)
+    if mode == "plan":
+        assert resumed_state.frozen == (resumed_state.plan is not None)
     resumed = run(resumed_state, world2)
     np.testing.assert_array_equal(whole.attempts, resumed.attempts)
     # A checkpoint of one learner does not load into the other.
     with pytest.raises(ckpt.BadCheckpoint, match="no msom learner"):
-        resume(tmp_path, seeds, dataclasses.replace(cfg, learner=reach_learner("msom")))
+        resume(tmp_path, seeds, dataclasses.replace(cfg, learner=reach_learner("msom"), mode="improved"))
