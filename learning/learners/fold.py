@@ -20,8 +20,9 @@ merging** (the family of k-tails and EDSM, Lang et al. 1998), not by expectation
    identified, ``sum log(T / count(feeling))`` nats over the pairs of classes made one (a
    common feeling matching tells little, a rare one much). Pairs are merged best first when
    they score at least ``evidence`` nats and no other partner of either, scoring within
-   ``margin`` of them, contradicts the other (an ambiguous pair waits). The rounds end when
-   none merges.
+   ``margin`` of them, contradicts the other (an ambiguous pair waits). A feeling with too
+   many classes to compare all pairs (``max_pairs``) waits too, and when nothing else merges
+   its largest classes are compared. The rounds end when none merges.
 
 The classes are the learned states; the model is their transitions counted on the walk (a
 clone per class, ``learning.learners.clone.CloneModel``), and from there this learner is the
@@ -63,7 +64,8 @@ class FoldConfig:
     """A pair waits while another partner of one, scoring within this many nats, contradicts the other."""
     max_pairs: int = 200_000
     """Pairs of one feeling compared in one round; a feeling with more classes waits until
-    merges elsewhere have shrunk it."""
+    merges elsewhere have shrunk it, and when none is left to merge its largest classes are
+    compared (as many as make this many pairs)."""
     last_fit: int = 0
     """No fit after this many steps (0: no limit)."""
     one_start: bool = False
@@ -226,14 +228,26 @@ def fold(events, symbols, refused, starts, config: FoldConfig) -> np.ndarray:
 
 
 def _candidates(walk: Walk, config: FoldConfig) -> list[tuple[int, int]]:
-    """This round's pairs of classes to merge, best first (see the module's step 4)."""
+    """This round's pairs of classes to merge, best first (see the module's step 4). A feeling
+    with more than ``config.max_pairs`` pairs of classes waits; when no other feeling has a merge
+    left, its largest classes are compared, as many as ``max_pairs`` allows."""
     by_symbol: dict[int, list[int]] = {}
     for c in walk.classes():
         by_symbol.setdefault(walk.symbol[c], []).append(c)
+    most = int((1 + (1 + 8 * config.max_pairs) ** 0.5) / 2)  # n (n - 1) / 2 <= max_pairs
+    found = _scored(walk, [m for m in by_symbol.values() if len(m) <= most], config)
+    if not found:
+        crowded = [m for m in by_symbol.values() if len(m) > most]
+        found = _scored(walk, [sorted(m, key=lambda c: -walk.size[c])[:most] for m in crowded], config)
+    return found
+
+
+def _scored(walk: Walk, groups: list[list[int]], config: FoldConfig) -> list[tuple[int, int]]:
+    """The pairs within each group of classes that merge, best first."""
     found = []
-    for members in by_symbol.values():
+    for members in groups:
         n = len(members)
-        if n < 2 or n * (n - 1) // 2 > config.max_pairs:
+        if n < 2:
             continue
         score = np.full((n, n), -1.0)
         for i in range(n):

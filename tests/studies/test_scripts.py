@@ -170,12 +170,13 @@ def test_same_results_compares_results_and_lists_what_only_the_layout_changed(tm
 
 
 def test_fold_structure_tabulates_the_states_found_and_draws_them(tmp_path):
-    """Every square a landmark: the row names the cube's 192 quotient classes, and both figures are written."""
+    """Every square a landmark, one fit (at 1 250 steps): the row names the cube's 192 quotient classes,
+    no learned state holds two of them (purity 1.000), and both figures are written."""
     out = script(
         "fold_structure.py",
-        *("--conditions", "cube:articulated:all", "--seeds", "1", "--steps", "1500", "--heldout", "100"),
+        *("--conditions", "cube:articulated:all", "--seeds", "1", "--steps", "1300", "--heldout", "20"),
         *("--figure", str(tmp_path / "confusion.png"), "--graph", str(tmp_path / "graph.png")),
     )
     row = next(line for line in out.splitlines() if line.startswith("| cube | articulated | all | 1 |"))
-    assert row.split("|")[7].strip() == "192"
+    assert row.split("|")[7].strip() == "192" and row.split("|")[8].strip() == "1.000"
     assert (tmp_path / "confusion.png").stat().st_size > 10_000 and (tmp_path / "graph.png").stat().st_size > 10_000

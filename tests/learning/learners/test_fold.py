@@ -50,6 +50,15 @@ def test_an_inverse_event_folds_the_way_back_and_a_new_sequence_breaks_the_walk(
     assert walk.find(0) == walk.find(2) and len(walk.classes()) == 5
 
 
+def test_a_feeling_with_too_many_classes_to_compare_still_merges_when_nothing_else_can():
+    """Felt 0 1 2 0 1 2 0 1 2 after event 0: three classes of each feeling, three pairs each, over
+    ``max_pairs`` = 1. With no other feeling to merge, the two largest of each are compared, and
+    folding them makes one state per feeling (each union log 3 nats, six of them)."""
+    events, felt = np.zeros(9, int), np.tile([0, 1, 2], 3)
+    starts, refused = np.zeros(9, bool), np.zeros(9, int)
+    assert len(set(fold(events, felt, refused, starts, FoldConfig(evidence=1.0, max_pairs=1)))) == 3
+
+
 def uniform_walk(world, steps, rng):
     """Uniformly random tries until one is allowed, as the learner would feel them."""
     n_actions = world.next.shape[1]
