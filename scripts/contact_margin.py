@@ -34,30 +34,15 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 import numpy as np
 
-from haptics.objects import Polycube, parse_object
+from haptics.objects import parse_object
 from haptics.physics import scene as scene_module
 from haptics.physics.check import check_pairs
 from haptics.physics.hands import PhysicsConfig
 from haptics.physics.kinds import physical_hands
 from haptics.rules import compile_rules, rules_for
 
-POLYCUBES = {
-    "L": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (0, 0, 1), (0, 0, 2)],
-    "T": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1), (1, 0, 2)],
-    "U": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (0, 0, 1), (2, 0, 1)],
-    "stairs": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1), (2, 0, 1), (2, 0, 2)],
-}
-"""Small polycubes, one cell deep, for ``--object``: L is the L of tests/haptics/objects/test_mesh.py,
-T, U and stairs are this script's own cell sets. Other names are parsed as the CLI parses them."""
-
 PADS = ("palm", "finger")
 BITS = ("contacts", "bent", "landmarks")
-
-
-def make_object(name: str):
-    if name in POLYCUBES:
-        return Polycube(POLYCUBES[name], name=name)
-    return parse_object(name)
 
 
 def make_config(settings: list[str]) -> PhysicsConfig:
@@ -218,8 +203,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--object",
         action="append",
-        help="cube, cuboid, XxYxZ, or a polycube: L (the tests' L), T, U or stairs (this script's own "
-        "cell sets); repeat for several (default: cube and cuboid)",
+        help="cube, cuboid, XxYxZ, or a named polycube: L, T, U or stairs (haptics.objects.parse); "
+        "repeat for several (default: cube and cuboid)",
     )
     parser.add_argument("--runs", type=int, default=10, help="placements per state (default 10)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the jitter (default 0)")
@@ -243,7 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     log = lambda msg: print(msg, file=sys.stderr, flush=True)  # noqa: E731
     results = []
     for name in args.object or ["cube", "cuboid"]:
-        obj = make_object(name)
+        obj = parse_object(name)
         log(f"{name}: placing every state {args.runs} times ({', '.join(args.set) or 'default settings'})")
         r = margins(obj, args.runs, args.seed, config, args.all_jittered, log, args.hand)
         r["name"], r["settings"] = name, args.set

@@ -15,18 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from haptics.objects import Polycube, draw_landmarks, parse_object
+from haptics.objects import draw_landmarks, parse_object
 from haptics.rules.hands import HANDS
 from haptics.worlds import reference_world
 from studies.structure import localisation, minimal_quotient, structure_of
 
-L_CELLS = [(0, 0, 0), (1, 0, 0), (2, 0, 0), (0, 0, 1), (0, 0, 2)]
-"""The L polycube of the physics checks (``scripts/contact_margin.py``)."""
 KS = (1, 2, 4, 8, 16, 32)
-
-
-def make(name: str):
-    return Polycube(L_CELLS, name="L") if name == "L" else parse_object(name)
 
 
 def main(argv=None) -> int:
@@ -40,7 +34,7 @@ def main(argv=None) -> int:
     )
     lines = [head + " |", "|---" * (7 + len(KS)) + "|"]
     for name in args.objects:
-        obj = make(name)
+        obj = parse_object(name)
         for hand in HANDS:
             for count in (0, 4, 12, obj.n_locations):
                 lm = draw_landmarks(obj.n_locations, count, np.random.default_rng(0))

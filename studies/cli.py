@@ -436,7 +436,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
-OBJECT_HELP = "cube, cuboid, XxYxZ (unit cells) or a mesh file (STL, OBJ, PLY, OFF, GLB, MJCF); default cube"
+OBJECT_HELP = (
+    "cube, cuboid, XxYxZ (unit cells), a polycube (L, T, U, stairs) or a mesh file (STL, OBJ, PLY, OFF, GLB, MJCF); "
+    "default cube"
+)
 
 
 def cmd_mesh_info(args: argparse.Namespace) -> int:

@@ -185,3 +185,14 @@ def test_the_polycube_mesh_of_the_scene_is_the_object(tmp_path):
     path = tmp_path / "cup.obj"
     mesh.export(path)
     assert load_object(path).cells == cube.cells  # and it reads back as the same cells
+
+
+def test_named_polycubes_parse_in_any_case_with_their_cells():
+    """``--object L`` is the tests' L (its cells written out here, independently), whatever the case."""
+    for spec in ("L", "l", " L "):
+        obj = parse_object(spec)
+        assert isinstance(obj, Polycube) and obj.name == "L" and obj.cells == Polycube(L_CELLS).cells
+    assert parse_object("stairs").n_locations == 6 * 6 - 2 * 6  # six cells, six faces shared
+    with pytest.raises(BadObject, match="L, T, U, stairs"):
+        parse_object("teapot")
+
