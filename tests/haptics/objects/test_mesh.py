@@ -195,4 +195,3 @@ def test_named_polycubes_parse_in_any_case_with_their_cells():
     assert parse_object("stairs").n_locations == 6 * 6 - 2 * 6  # six cells, six faces shared
     with pytest.raises(BadObject, match="L, T, U, stairs"):
         parse_object("teapot")
-
