@@ -34,6 +34,12 @@ def end_epochs(state: ReachState, world: World, at_goal: np.ndarray, active: np.
     return end
 
 
+def at_start(state: ReachState) -> np.ndarray:
+    """``[B]`` true for hands that have not moved yet this epoch: every try so far was refused, and
+    none repeated (``tried`` is cleared at each move, so after one it holds fewer than the tries)."""
+    return state.attempts == state.tried.sum(axis=1)
+
+
 def rewards(world: World, goal: int, active: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     at_goal = active & (world.locations() == goal)
     return at_goal, np.where(at_goal, 1, -1)
@@ -42,7 +48,7 @@ def rewards(world: World, goal: int, active: np.ndarray) -> tuple[np.ndarray, np
 def stage1_step(state: ReachState, world: World, goal: int) -> None:
     """One attempt of every hand still in stage 1: exploration that trains learner and generator."""
     active = state.epoch < state.config.representation_epochs
-    at_start = state.attempts == state.tried.sum(axis=1)  # every try this epoch refused, none repeated
+    fresh = at_start(state)
     gen, learner = state.generator, state.learner
     hidden, probs = gen.forward(state.pattern)
     action = sample_untried(probs.numpy(), state.tried, active, state.rngs_explore)
@@ -56,7 +62,7 @@ def stage1_step(state: ReachState, world: World, goal: int) -> None:
         state.pattern[allowed] = pattern[allowed]
         state.tried[allowed] = False
         state.felt_steps[allowed] += 1
-        first = np.flatnonzero(allowed & at_start)
+        first = np.flatnonzero(allowed & fresh)
         state.first_step[first, state.epoch[first]] = state.felt_steps[first] - 1
     state.attempts[active] += 1
     at_goal, r = rewards(world, goal, active)

@@ -7,7 +7,7 @@ import numpy as np
 import torch
 
 from haptics.interface import World
-from learning.reach.stage1 import end_epochs, rewards
+from learning.reach.stage1 import at_start, end_epochs, rewards
 from learning.reach.state import ReachState
 
 
@@ -72,8 +72,8 @@ def plan_step(state: ReachState, world: World, goal: int) -> None:
     cfg = state.config
     active = (state.epoch >= cfg.representation_epochs) & (state.epoch < cfg.epochs)
     cost = np.einsum("bu,bau->ba", state.pattern, state.plan)
-    at_start = state.attempts == state.tried.sum(axis=1)  # no move yet this epoch
-    cost[at_start] = state.plan_start[at_start]
+    start = at_start(state)
+    cost[start] = state.plan_start[start]
     cost[state.tried] = np.inf
     best = cost <= cost.min(axis=1, keepdims=True) + 1e-9  # all tried: all alike
     action = sample(best.astype(np.float64), state.uniforms.draw(active))
