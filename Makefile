@@ -19,7 +19,7 @@ run: $(STAMP)
 	$(BIN)/haptics explore --object cube --world mujoco --landmarks 12 --learner clone --steps 5000 --out runs/explore-cube.json --record runs/explore-cube.rrd
 
 test: $(STAMP) lint
-	$(BIN)/python -m pytest -q -n auto  # one test process per core (pytest-xdist)
+	$(BIN)/python -m pytest -q -n auto --dist loadgroup  # one test process per core (pytest-xdist); grouped tests share a worker
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

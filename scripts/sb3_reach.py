@@ -27,6 +27,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--timesteps", type=int, default=100_000, help="stage-2 attempts per seed (default 100000)")
     p.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
     p.add_argument("--landmarks", type=int, default=0, help="tactile landmarks (default 0)")
+    p.add_argument(
+        "--representation-epochs",
+        type=int,
+        default=50,
+        help="stage-1 epochs that learn the MSOM both learners see (default 50, the paper's)",
+    )
     p.add_argument("--mode", default="improved", choices=("paper", "improved"), help="our actor-critic's mode")
     p.add_argument("--last", type=int, default=100, help="epochs the figure is the median over (default 100)")
     p.add_argument("--json", type=Path, help="also write the result here")
@@ -40,7 +46,7 @@ def budget_median(attempts: np.ndarray, budget: int, last: int) -> float:
     return float(np.median(inside[-last:])) if inside.size else float("nan")
 
 
-def ppo_attempts(seed: int, timesteps: int, landmarks: int) -> np.ndarray:
+def ppo_attempts(seed: int, timesteps: int, landmarks: int, representation_epochs: int) -> np.ndarray:
     import gymnasium as gym
     from stable_baselines3 import PPO
     from stable_baselines3.common.logger import Logger
@@ -48,17 +54,26 @@ def ppo_attempts(seed: int, timesteps: int, landmarks: int) -> np.ndarray:
 
     import studies.envs  # noqa: F401 - registers the environments
 
-    env = Monitor(gym.make("haptics/Reach-v0", observation="msom", seed=seed, landmarks=landmarks))
+    env = Monitor(
+        gym.make(
+            "haptics/Reach-v0",
+            observation="msom",
+            seed=seed,
+            landmarks=landmarks,
+            representation_epochs=representation_epochs,
+        )
+    )
     model = PPO("MlpPolicy", env, seed=seed, gamma=0.95, n_steps=1024, batch_size=64, ent_coef=0.01, verbose=0)
     model.set_logger(Logger(folder=None, output_formats=[]))  # the default makes an empty /tmp/SB3-* per run
     model.learn(total_timesteps=timesteps)
     return np.array(env.get_episode_lengths(), dtype=np.int64)
 
 
-def ours(factory, seeds: list[int], timesteps: int, mode: str) -> np.ndarray:
+def ours(factory, seeds: list[int], timesteps: int, mode: str, representation_epochs: int) -> np.ndarray:
     from learning.reach import ReachConfig, reach
 
-    config = ReachConfig(epochs=50 + timesteps // 8 + 1, mode=mode)  # an epoch is at least 8 attempts
+    epochs = representation_epochs + timesteps // 8 + 1  # an epoch is at least 8 attempts
+    config = ReachConfig(epochs=epochs, representation_epochs=representation_epochs, mode=mode)
     result = reach(factory, seeds, config)
     return result.attempts[:, config.representation_epochs :]
 
@@ -79,11 +94,11 @@ def main(argv=None) -> int:
     ppo = []
     for s in seeds:
         t = time.perf_counter()
-        lengths = ppo_attempts(s, args.timesteps, args.landmarks)
+        lengths = ppo_attempts(s, args.timesteps, args.landmarks, args.representation_epochs)
         ppo.append(budget_median(lengths, args.timesteps, args.last))
         print(f"seed {s}: PPO {ppo[-1]:.1f} attempts ({len(lengths)} epochs, {time.perf_counter() - t:.0f} s)")
     t = time.perf_counter()
-    ac_rows = ours(factory, seeds, args.timesteps, args.mode)
+    ac_rows = ours(factory, seeds, args.timesteps, args.mode, args.representation_epochs)
     ac = [budget_median(row, args.timesteps, args.last) for row in ac_rows]
     ac_s = time.perf_counter() - t
     walk_attempts, _ = baseline(factory, seeds, args.timesteps // 8 + 1, 100)
@@ -93,6 +108,7 @@ def main(argv=None) -> int:
         "timesteps": args.timesteps,
         "seeds": seeds,
         "landmarks": args.landmarks,
+        "representation_epochs": args.representation_epochs,
         "optimum": best,
         "ppo": {"median_attempts": float(np.median(ppo)), "per_seed": ppo},
         "actor_critic": {"mode": args.mode, "median_attempts": float(np.median(ac)), "per_seed": ac, "wall_s": ac_s},

@@ -104,26 +104,32 @@ def _local(todo, fn, directory, workers, results, failed, progress, log, retries
     attempts = {r.name: 0 for r in todo}
     pending = list(todo)
     context = multiprocessing.get_context("spawn")  # no torch or MuJoCo state shared with the parent
-    while pending:
+    while pending:  # a new pool only when a process of the last one died
         with cf.ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context) as pool:
             futures = {pool.submit(_call, fn, r.params): r for r in pending}
             pending = []
             broken = False
-            for future in cf.as_completed(futures):
-                run = futures[future]
-                try:
-                    result = future.result()
-                except cf.process.BrokenProcessPool:
-                    broken = True  # a process died: every run in flight gets another go
-                    attempts[run.name] += 1
-                    _retry_or_fail(run, "its process died", attempts, retries, pending, failed, log)
-                    continue
-                except Exception as e:
-                    attempts[run.name] += 1
-                    error = f"{type(e).__name__}: {e}"
-                    _retry_or_fail(run, error, attempts, retries, pending, failed, log)
-                    continue
-                _finish(run, result, directory, results, progress)
+            while futures:
+                done, _ = cf.wait(futures, return_when=cf.FIRST_COMPLETED)
+                for future in done:
+                    run = futures.pop(future)
+                    try:
+                        result = future.result()
+                    except cf.process.BrokenProcessPool:
+                        broken = True  # a process died: every run in flight gets another go, in a new pool
+                        attempts[run.name] += 1
+                        _retry_or_fail(run, "its process died", attempts, retries, pending, failed, log)
+                        continue
+                    except Exception as e:
+                        attempts[run.name] += 1
+                        again: list = []
+                        _retry_or_fail(run, f"{type(e).__name__}: {e}", attempts, retries, again, failed, log)
+                        if broken:
+                            pending.extend(again)
+                        else:  # the pool is sound: the retry goes to one of its processes
+                            futures.update({pool.submit(_call, fn, r.params): r for r in again})
+                        continue
+                    _finish(run, result, directory, results, progress)
             if broken:
                 pool.shutdown(cancel_futures=True)
 

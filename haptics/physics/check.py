@@ -79,15 +79,18 @@ class Agreement:
 
 
 def check_pairs(obj: Box, config: PhysicsConfig | None = None, progress=None, hand: str = "articulated") -> Agreement:
-    """Every (state, action) pair of the ``hand`` reachable from the RL start, each from a freshly
-    placed hand."""
+    """Every (state, action) pair of the ``hand`` reachable from the RL start, each from the
+    state's nominal placement (put down and settled once, restored before each action)."""
     table = compile_rules(rules_for(hand, obj))
     index = {st: i for i, st in enumerate(table.states)}
     every = tuple(range(obj.n_locations))  # landmark bit j is square j: the bits name the squares
     hands = physical_hands(hand)(obj, [every] * table.n_states, config)
+    hands.place(list(table.states))
+    placed = hands.snapshot()
     result = Agreement()
     for a in range(len(table.actions)):
-        hands.place(list(table.states))
+        if a:
+            hands.restore(placed)
         outs = hands.act(np.full(table.n_states, a))
         for s, out in enumerate(outs):
             result.add(_expected(table, s, a), _got(table, index, out), s, table.actions.names[a])

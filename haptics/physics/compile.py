@@ -45,6 +45,7 @@ def provenance(obj: Box, config: PhysicsConfig, runs: int, seed: int, hand: str 
         "controller": physical_hands(hand).__name__,
         "runs": runs,
         "seed": seed,
+        "placed": "once per state and run",
         "physics": dataclasses.asdict(config),
         "hand_xml_sha256": hashlib.sha256(HAND_XML.read_bytes()).hexdigest(),
         **({"palm_skin_contacts": PALM_SKIN_CONTACTS} if hand == "unarticulated" else {}),
@@ -86,13 +87,16 @@ def compile_physics(
     slip = [[[] for _ in range(n_a)] for _ in range(n_s)]
     placed: list[list] = [[] for _ in range(n_s)]
     for run in range(runs):
-        jitter = None if run == 0 else rng
+        # Each state is put down once per run (nominally, then perturbed), and every action starts
+        # from that settled placement: settling is most of a pair's cost.
+        obs = hands.place(list(rules.states), jitter=None if run == 0 else rng)
+        for s, o in enumerate(obs):
+            touched = tuple(sorted(o.landmarks))
+            placed[s].append((o.bent, o.contacts, touched, o.location))
+        settled = hands.snapshot()
         for a in range(n_a):
-            obs = hands.place(list(rules.states), jitter=jitter)
-            if a == 0:
-                for s, o in enumerate(obs):
-                    touched = tuple(sorted(o.landmarks))
-                    placed[s].append((o.bent, o.contacts, touched, o.location))
+            if a:
+                hands.restore(settled)
             for s, out in enumerate(hands.act(np.full(n_s, a))):
                 nxt[s][a].append(index.get(out.measured, -2) if out.allowed else REFUSED)
                 slip[s][a].append(out.slip if out.allowed else NONE)

@@ -124,6 +124,15 @@ class TouchHands(PhysicalHands):
         """Per hand, whether it lay down with the compliant servo when it was last placed."""
         self._dt = self.config.scene.timestep
 
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """``PhysicalHands.snapshot``, and what each hand has learnt by touch since it was put
+        down: whether the surface is curved."""
+        return {**super().snapshot(), "curved": self._curved.copy()}
+
+    def restore(self, snapshot: dict[str, np.ndarray]) -> None:
+        super().restore(snapshot)
+        self._curved[...] = snapshot.get("curved", np.zeros_like(self._curved))  # older snapshots: felt no curve
+
     def _cuts(self, i: int, action: int) -> tuple[int, ...]:
         if self._walking[i]:  # a slide on a curved surface is corrected after every stretch
             return (self._n_early, *self._walk_cuts)

@@ -98,12 +98,7 @@ def test_explore_on_the_physics_stops_on_ctrl_c_and_resumes_from_the_command_lin
     _, err = proc.communicate(timeout=600)
     assert proc.returncode == 130 and f"--resume {folder}" in err
     assert not cut.exists()
-    subprocess.run(
-        [sys.executable, "-m", "studies.cli", "explore", "--resume", str(folder), "--quiet"],
-        check=True,
-        env=ENV,
-        capture_output=True,
-    )
+    assert haptics("explore", "--resume", folder, "--quiet").code == 0
     a, b = json.loads(whole.read_text()), json.loads(cut.read_text())
     assert a["held_out"] == b["held_out"] and a["p_max"] == b["p_max"] and a["physics"] == b["physics"]
     assert not folder.exists()

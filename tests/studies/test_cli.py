@@ -5,6 +5,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -170,11 +171,13 @@ def test_check_physics_json_schema(capsys):
 
 @pytest.mark.mujoco
 def test_compile_then_explore_on_the_table(capsys, tmp_path, monkeypatch):
+    """``haptics compile`` fills the cache that ``--world table`` reads: the exploration that
+    follows does not compile again, and runs as on the rules (the 1x1x1 box's table equals them)."""
     monkeypatch.setenv("HAPTICS_CACHE", str(tmp_path / "cache"))
-    out = tmp_path / "t.json"
-    assert main(["compile", "--object", "1x1x1", "--runs", "1", "--out", str(out), "--json", "--quiet"]) == 0
+    assert main(["compile", "--object", "1x1x1", "--json", "--quiet"]) == 0
     report = json.loads(capsys.readouterr().out)
-    assert report["pairs"] == 720 and report["flagged"] == 0 and out.exists()
+    assert report["pairs"] == 720 and report["flagged"] == 0 and report["runs"] == 3
+    assert Path(report["path"]).is_relative_to(tmp_path / "cache")
     args = [
         "explore",
         "--object",
@@ -193,7 +196,7 @@ def test_compile_then_explore_on_the_table(capsys, tmp_path, monkeypatch):
     assert main(args) == 0
     captured = capsys.readouterr()
     table_run = json.loads(captured.out)
-    assert "compiling the physics table" in captured.err  # the cache was empty
+    assert "compiling the physics table" not in captured.err  # read from the cache
     assert main(["reference" if a == "table" else a for a in args]) == 0
     reference_run = json.loads(capsys.readouterr().out)
     assert table_run["p_max"] == reference_run["p_max"]  # the table agrees with the rules: same run

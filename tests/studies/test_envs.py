@@ -237,19 +237,12 @@ def test_rendering_without_opengl_says_what_to_set():
     importlib.util.find_spec("stable_baselines3") is None,
     reason="stable-baselines3 is not installed (pip install -e '.[rl]'): the PPO example is not run",
 )
-def test_the_ppo_example_runs_and_reports_beside_our_actor_critic(tmp_path):
-    out = tmp_path / "sb3.json"
-    r = subprocess.run(
-        [sys.executable, "scripts/sb3_reach.py", "--timesteps", "3000", "--seeds", "1", "--json", str(out)],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        env={**os.environ, "MUJOCO_GL": "disable"},
-    )
-    assert r.returncode == 0, r.stderr
+def test_the_ppo_example_runs_and_reports_beside_our_actor_critic(tmp_path, script):
     import json
 
+    out = tmp_path / "sb3.json"
+    script("sb3_reach.py", "--timesteps", "1100", "--seeds", "1", "--representation-epochs", "5", "--json", out)
     result = json.loads(out.read_text())
-    assert result["optimum"] == 8 and result["timesteps"] == 3000
+    assert result["optimum"] == 8 and result["timesteps"] == 1100 and result["representation_epochs"] == 5
     for name in ("ppo", "actor_critic", "random_walk"):
         assert 8 <= result[name]["median_attempts"] <= 100

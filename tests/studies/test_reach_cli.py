@@ -21,7 +21,7 @@ def csv_rows(path):
         return f.read().splitlines()
 
 
-def test_reach_json_schema_and_outputs(capsys, tmp_path):
+def test_reach_json_schema_and_outputs(capsys, tmp_path, haptics):
     out = tmp_path / "run"
     assert main([*SMALL, "--out", str(out), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
@@ -34,17 +34,13 @@ def test_reach_json_schema_and_outputs(capsys, tmp_path):
     assert len(rows) == 1 + 2 * 12
     assert (out / "reach.png").stat().st_size > 10_000 and json.loads((out / "summary.json").read_text())
     # A folder that holds a run is not overwritten; a finished run is not resumed.
-    r = subprocess.run(
-        [sys.executable, "-m", "studies.cli", *SMALL, "--out", str(out)], capture_output=True, text=True, env=ENV
-    )
-    assert r.returncode == 2 and "already holds a run" in r.stderr and len(r.stderr.strip().splitlines()) == 1
-    r = subprocess.run(
-        [sys.executable, "-m", "studies.cli", "reach", "--resume", str(out)], capture_output=True, text=True, env=ENV
-    )
-    assert r.returncode == 2 and "has finished" in r.stderr
+    again = haptics(*SMALL, "--out", out)
+    assert again.code == 2 and "already holds a run" in again.err and len(again.err.strip().splitlines()) == 1
+    resumed = haptics("reach", "--resume", out)
+    assert resumed.code == 2 and "has finished" in resumed.err
 
 
-def test_runs_over_disjoint_seeds_merge_into_the_whole(capsys, tmp_path):
+def test_runs_over_disjoint_seeds_merge_into_the_whole(capsys, tmp_path, script):
     both, a, b = tmp_path / "both", tmp_path / "a", tmp_path / "b"
     assert main([*SMALL, "--out", str(both)]) == 0
     one = ["reach", "--epochs", "12", "--representation-epochs", "4", "--seeds", "1", "--quiet"]
@@ -52,10 +48,7 @@ def test_runs_over_disjoint_seeds_merge_into_the_whole(capsys, tmp_path):
     assert main([*one, "--seed", "1", "--out", str(b)]) == 0
     capsys.readouterr()
     merged = tmp_path / "merged"
-    r = subprocess.run(
-        [sys.executable, "scripts/merge_reach.py", str(merged), str(a), str(b)], capture_output=True, text=True, env=ENV
-    )
-    assert r.returncode == 0, r.stderr
+    script("merge_reach.py", merged, a, b)
     whole, joined = (json.loads((d / "summary.json").read_text()) for d in (both, merged))
     assert whole["final_median_attempts"] == joined["final_median_attempts"]
     assert whole["mann_whitney_p"] == joined["mann_whitney_p"]
@@ -66,12 +59,14 @@ def test_an_interrupted_run_resumes_to_the_same_result(tmp_path, haptics):
     of the uninterrupted run. The signal is sent as soon as the first checkpoint (written after
     the first attempt: ``--checkpoint-every 0``) shows stage 1 under way, so that it lands mid-run
     whatever the machine's speed: the 20 epochs of stage 1 alone take hundreds of attempts."""
-    args = ["reach", "--epochs", "40", "--representation-epochs", "20", "--seeds", "2", "--quiet",
-            "--checkpoint-every", "0"]  # fmt: skip
+    args = ["reach", "--epochs", "40", "--representation-epochs", "20", "--seeds", "2", "--quiet"]
     whole, cut = tmp_path / "whole", tmp_path / "cut"
-    assert haptics(*args, "--out", whole).code == 0
+    assert haptics(*args, "--out", whole).code == 0  # checkpointed at the default interval
     proc = subprocess.Popen(
-        [sys.executable, "-m", "studies.cli", *args, "--out", str(cut)], env=ENV, stderr=subprocess.PIPE, text=True
+        [sys.executable, "-m", "studies.cli", *args, "--checkpoint-every", "0", "--out", str(cut)],
+        env=ENV,
+        stderr=subprocess.PIPE,
+        text=True,
     )
     deadline = time.time() + 600  # generous: a loaded machine starts torch slowly
     while not (cut / "checkpoint.json").exists() and time.time() < deadline and proc.poll() is None:

@@ -51,6 +51,12 @@ def local(tmp_path_factory):
     return folder, report, sweep
 
 
+SWEEP = pytest.mark.xdist_group("tiny-sweep")
+"""The tests that read the ``local`` sweep, in one worker (``pytest -n`` with ``--dist loadgroup``, as
+``make test`` runs them): it is run once, not once per worker."""
+
+
+@SWEEP
 def test_local_pool_and_local_ray_give_the_same_table(tmp_path, local):
     folder, report, sweep = local
     _, ray = reproduce(tmp_path / "ray", TINY, "ray-local", 2, log=lambda m: None, runs=tiny_runs())
@@ -61,6 +67,7 @@ def test_local_pool_and_local_ray_give_the_same_table(tmp_path, local):
     assert (folder / "figures_3_4.png").exists() and (folder / "figure_7.png").exists()
 
 
+@SWEEP
 def test_a_killed_sweep_resumes_and_ends_with_the_same_table(tmp_path, local):
     runs = tiny_runs()
     folder, _, whole = local
@@ -79,7 +86,7 @@ def test_a_killed_sweep_resumes_and_ends_with_the_same_table(tmp_path, local):
     proc.wait()
     done = len(list((out / "runs").glob("*.json")))
     assert 2 <= done < len(runs)
-    _, resumed = reproduce(out, TINY, "local", 2, log=lambda m: None, runs=runs)
+    _, resumed = reproduce(out, TINY, "local", 1, log=lambda m: None, runs=runs)
     assert len(resumed.resumed) == done and not resumed.failed
     assert table(out / "results.csv") == table(folder / "results.csv")
     assert whole.results.keys() == resumed.results.keys()

@@ -1,10 +1,7 @@
-"""Every script runs as a user would run it, on a tiny budget, and says what it measured."""
+"""Every script runs as a user would run it (as `__main__`, with its arguments: the `script`
+fixture), on a tiny budget, and says what it measured."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,22 +11,6 @@ from learning.explore import ExploreConfig, explore
 from learning.learners.clone import CloneConfig
 from studies import oracle
 from studies.reproduce import world_of
-
-ROOT = Path(__file__).resolve().parents[2]
-ENV = {**os.environ, "MUJOCO_GL": "disable"}
-
-
-def script(name: str, *args: str) -> str:
-    r = subprocess.run(
-        [sys.executable, str(ROOT / "scripts" / name), *args],
-        capture_output=True,
-        text=True,
-        env=ENV,
-        cwd=ROOT,
-        timeout=600,
-    )
-    assert r.returncode == 0, r.stderr
-    return r.stdout
 
 
 @pytest.mark.parametrize(
@@ -89,44 +70,22 @@ def script(name: str, *args: str) -> str:
         ),
     ],
 )
-def test_benchmarks_and_studies_run(name, args, needle):
+def test_benchmarks_and_studies_run(script, name, args, needle):
     assert needle in script(name, *args)
 
 
 @pytest.mark.mujoco
-def test_the_palm_roll_figure_shows_a_roll_over_the_edge_and_none_on_the_face(tmp_path):
+def test_the_palm_roll_figure_shows_a_roll_over_the_edge_and_none_on_the_face(script, tmp_path):
     out = script("palm_roll.py", "--figure", str(tmp_path / "palm_roll.png"))
     assert "on the face: rolled False, felt as forward, pitch 0.0 deg" in out
     assert "over the edge: rolled True, felt as forward, pitch 90.0 deg" in out
     assert (tmp_path / "palm_roll.png").stat().st_size > 10_000
 
 
-def test_summarize_and_plot_explore_results(tmp_path):
+def test_summarize_and_plot_explore_results(script, haptics, tmp_path):
     out = tmp_path / "r.json"
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "studies.cli",
-            "explore",
-            "--steps",
-            "60",
-            "--window",
-            "20",
-            "--heldout-steps",
-            "20",
-            "--seeds",
-            "2",
-            "--landmarks",
-            "3",
-            "--quiet",
-            "--out",
-            str(out),
-        ],
-        check=True,
-        env=ENV,
-        capture_output=True,
-    )
+    args = ("--steps", "60", "--window", "20", "--heldout-steps", "20", "--seeds", "2", "--landmarks", "3")
+    assert haptics("explore", *args, "--quiet", "--out", out).code == 0
     table = script("summarize_explore.py", str(out))
     assert "| 2x2x2 | articulated | 3 |" in table
     png = tmp_path / "f.png"
@@ -147,7 +106,7 @@ def test_the_true_structure_localises_better_than_the_structure_em_learns():
     assert true["p_max"] > learned > 1 / 24
 
 
-def test_same_results_compares_results_and_lists_what_only_the_layout_changed(tmp_path):
+def test_same_results_compares_results_and_lists_what_only_the_layout_changed(script, tmp_path):
     """scripts/same_results.py: identical results in the old and the new configuration layouts
     compare equal (the layout change and added keys listed); any changed figure is a difference."""
     old = {
@@ -161,15 +120,12 @@ def test_same_results_compares_results_and_lists_what_only_the_layout_changed(tm
     for folder, summary in ((a, old), (b, new), (c, {**new, "p_max": {"mean": 0.6, "per_seed": [0.6]}})):
         folder.mkdir()
         (folder / "explore.json").write_text(json.dumps(summary))
-    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "same_results.py"), "compare", str(a), str(b)],
-                       capture_output=True, text=True, env=ENV)  # fmt: skip
-    assert r.returncode == 0 and "results identical" in r.stdout and "config.frame added" in r.stdout
-    r = subprocess.run([sys.executable, str(ROOT / "scripts" / "same_results.py"), "compare", str(a), str(c)],
-                       capture_output=True, text=True, env=ENV)  # fmt: skip
-    assert r.returncode == 1 and "p_max.mean: 0.5 != 0.6" in r.stdout
+    same = script("same_results.py", "compare", a, b)
+    assert "results identical" in same and "config.frame added" in same
+    assert "p_max.mean: 0.5 != 0.6" in script("same_results.py", "compare", a, c, expect=1)
 
 
-def test_fold_structure_tabulates_the_states_found_and_draws_them(tmp_path):
+def test_fold_structure_tabulates_the_states_found_and_draws_them(script, tmp_path):
     """Every square a landmark, one fit (at 1 250 steps): the row names the cube's 192 quotient classes,
     no learned state holds two of them (purity 1.000), and both figures are written."""
     out = script(

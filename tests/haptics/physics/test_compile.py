@@ -1,13 +1,16 @@
 """Physics-checked tables: compiled, flagged, cached, loaded safely, and run like the rules."""
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
+import haptics.physics.compile as compile_module
 from haptics.objects import draw_landmarks, parse_object
-from haptics.physics.compile import FORMAT, BadTable, load_table, physics_table, save_table
+from haptics.physics.compile import FORMAT, BadTable, compile_physics, load_table, physics_table, save_table
 from haptics.rules import ArticulatedRules, compile_rules
+from haptics.rules.table import REFUSED
 from haptics.worlds import TableWorld, reference_world
 
 pytestmark = pytest.mark.mujoco
@@ -42,21 +45,29 @@ def test_the_cube_table_matches_the_rules(compiled):
     assert table.provenance["mujoco"] and table.provenance["runs"] == 3
 
 
-def test_every_state_the_table_feels_otherwise_than_the_rules_is_flagged():
-    """A state whose placements feel otherwise than the rules (a marginal touch that jittered
-    placements lose, as the cuboid's bent finger's did before placements settled 0.2 s) must show
-    in the report, not silently enter the table (a 2x1x1 box: its table compiles in a third of the
-    cuboid's time)."""
-    box = parse_object("2x1x1")
-    table, report = cached(box)
-    rules = compile_rules(ArticulatedRules(box))
-    differs = (table.contacts != rules.contacts).any(axis=1) | (table.bent != rules.bent)
-    differs |= table.location != rules.location
-    flagged = {f["state"] for f in report["flags"] if f["action"] is None and "feels other than the rules" in f["why"]}
-    assert flagged == set(np.flatnonzero(differs).tolist())
-    for f in report["flags"]:
-        if f["action"] is None and "placements disagree" in f["why"]:
-            assert len({json.dumps(p) for p in f["placed"]}) > 1
+def test_what_the_physics_does_otherwise_than_the_rules_is_flagged_by_state_and_pair(monkeypatch):
+    """A state the physics feels otherwise than the rules, and a pair it ends otherwise than
+    they say, must show in the report, not silently enter the table, and nothing else may. The
+    1x1x1 box's table agrees with its rules everywhere; here the rules the compiler checks
+    against are altered in one state's palm contact and one pair's outcome, and exactly those
+    two are flagged, each for its reason (one run per pair: no run can disagree with another)."""
+    box = parse_object("1x1x1")
+    true = compile_rules(ArticulatedRules(box))
+    felt, moved = 3, 5
+    action = int(np.flatnonzero(true.next[moved] >= 0)[0])
+    contacts, nxt = true.contacts.copy(), true.next.copy()
+    contacts[felt, 0] ^= 1
+    nxt[moved, action] = REFUSED
+    altered = dataclasses.replace(true, contacts=contacts, next=nxt)
+    monkeypatch.setattr(compile_module, "compile_rules", lambda rules: altered)
+    table, report = compile_physics(box, runs=1)
+    flags = {(f["state"], f["action"]): f["why"] for f in report["flags"]}
+    assert flags == {
+        (felt, None): ["feels other than the rules"],
+        (moved, true.actions.names[action]): ["differs from the rules"],
+    }
+    np.testing.assert_array_equal(table.contacts, true.contacts)  # the table holds what the physics did
+    np.testing.assert_array_equal(table.next, true.next)
 
 
 def test_save_and_load_round_trip(compiled, tmp_path):

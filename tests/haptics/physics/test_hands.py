@@ -51,10 +51,11 @@ def test_every_scene_compiles_and_a_walk_raises_no_warning(spec, landmarks):
     assert m.ngeom == 1 + 2 + len(landmarks)  # object, two pads, patches
 
 
-@pytest.mark.parametrize("spec", ["cube", "cuboid"])
-def test_agreement_over_every_reachable_pair(spec):
-    result = check_pairs(parse_object(spec))
-    assert result.n == {"cube": 1920, "cuboid": 1840}[spec]
+def test_agreement_over_every_reachable_pair():
+    """On the cuboid (the cube's pairs are checked, three runs each, by its physics table in
+    test_compile.py, which must equal the rules)."""
+    result = check_pairs(parse_object("cuboid"))
+    assert result.n == 1840
     assert result.agree / result.n >= AGREEMENT, result.disagreements[:5]
 
 

@@ -46,6 +46,22 @@ def test_the_hand_walks_a_sphere_feeling_each_move_and_cannot_bend(sphere):
     assert all(abs(h - 1) < 0.2 for h in hops) and abs(np.median(hops) - 1) < 0.05
 
 
+def test_restored_hands_go_on_as_the_hands_they_were_snapshot_from(sphere):
+    """A checkpoint of hands on a sphere holds what they learnt by touch (the surface is
+    curved): hands restored from it do what the snapshot's hands do next, to the bit."""
+    hands = _hands(sphere, 2)
+    hands.place_poses([hands.pose_at(sphere.centres[p] * hands.cell, 0.5) for p in (3, 17)], range(2))
+    assert hands._curved.all()
+    actions = np.random.default_rng(1).integers(len(act.ARTICULATED), size=(6, 2))
+    saved = hands.snapshot()
+    went = [[(o.allowed, o.slip, o.contacts) for o in hands.act(a)] for a in actions]
+    again = _hands(sphere, 2)
+    again.restore(saved)
+    assert again._curved.all()
+    assert [[(o.allowed, o.slip, o.contacts) for o in again.act(a)] for a in actions] == went
+    np.testing.assert_array_equal(again.state, hands.state)
+
+
 def test_the_location_is_the_patch_under_the_palm(sphere):
     """The patch the palm touches: the one under its centre, or (about one move in ten) a
     neighbour, since the flat pad touches the faceted sphere at a vertex of its hull, up to half

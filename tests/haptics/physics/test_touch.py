@@ -62,10 +62,14 @@ def test_on_a_box_every_motion_is_the_open_loop_hands_to_the_bit():
     table = compile_rules(ArticulatedRules(box))
     touch = TouchHands(box, [()] * table.n_states)
     stiff = PhysicalHands(box, [()] * table.n_states)
+    placed = []
+    for hands in (touch, stiff):
+        hands.place(list(table.states))
+        placed.append(hands.snapshot())
     for a in range(len(table.actions)):
         got = []
-        for hands in (touch, stiff):
-            hands.place(list(table.states))
+        for hands, settled in zip((touch, stiff), placed, strict=True):
+            hands.restore(settled)  # each action from every state's settled placement
             got.append((_felt(hands.act(np.full(table.n_states, a))), hands.state.copy()))
         assert got[0][0] == got[1][0], table.actions.names[a]
         assert np.array_equal(got[0][1], got[1][1]), table.actions.names[a]
