@@ -93,12 +93,17 @@ def rows_of(results: dict[str, dict]) -> list[dict]:
     return out
 
 
+COLUMNS = ("object", "hand", "learner", "units", "landmarks", "seeds", "P_max held-out", "ceiling",
+           "fraction of ceiling", "chance")  # fmt: skip
+"""The columns of the study's Markdown table."""
+
+
 def table(rows: list[dict]) -> str:
-    head = "| object | hand | learner | units | landmarks | P_max held-out | ceiling | fraction of ceiling | chance |"
-    lines = [head, "|" + "---|" * 9]
+    head = "| " + " | ".join(COLUMNS) + " |"
+    lines = [head, "|" + "---|" * len(COLUMNS)]
     for r in sorted(rows, key=lambda r: (r["object"], r["hand"], r["learner"], r["units"], r["landmarks"])):
         lines.append(
-            f"| {r['object']} | {r['hand']} | {r['learner']} | {r['units']} | {r['landmarks']} | "
+            f"| {r['object']} | {r['hand']} | {r['learner']} | {r['units']} | {r['landmarks']} | {r['seeds']} | "
             f"{r['p_max']:.3f} (sd {r['p_max_sd']:.3f}) | {r['ceiling']:.3f} | "
             f"{r['fraction']:.3f} (sd {r['fraction_sd']:.3f}) | {r['chance']:.3f} |"
         )

@@ -167,7 +167,7 @@ def capacity_figure(rows: list[dict], path: Path, clones: int) -> Path:
     """The capacity study: held-out P_max as a fraction of the ceiling against landmarks, per
     object, learner and hand; and against the MSOM's map size (cube, palm/finger hand)."""
     objects = sorted({r["object"] for r in rows})
-    fig, axes = plt.subplots(1, len(objects) + 1, figsize=(5 * (len(objects) + 1), 4), squeeze=False)
+    fig, axes = plt.subplots(1, len(objects) + 1, figsize=(5 * (len(objects) + 1), 5.6), squeeze=False)
     styles = {
         ("msom", 100, "articulated"): "C0-o",
         ("msom", 100, "unarticulated"): "C0--s",
@@ -176,6 +176,8 @@ def capacity_figure(rows: list[dict], path: Path, clones: int) -> Path:
         ("hopfield", clones, "articulated"): "C1:^",
         ("clone", clones, "articulated"): "C2-o",
         ("clone", clones, "unarticulated"): "C2--s",
+        ("fold", clones, "articulated"): "C4-o",
+        ("fold", clones, "unarticulated"): "C4--s",
     }
     for ax, obj in zip(axes[0], objects, strict=False):
         for (learner, units, hand), style in styles.items():
@@ -195,7 +197,8 @@ def capacity_figure(rows: list[dict], path: Path, clones: int) -> Path:
             ylabel="fraction of the ceiling",
             ylim=(0, 1.05),
         )
-        ax.legend(fontsize=8)
+        # below the panel: the curves fill it
+        ax.legend(fontsize=7, ncol=2, loc="upper center", bbox_to_anchor=(0.5, -0.14))
     ax = axes[0][-1]
     for units in sorted({r["units"] for r in rows if r["learner"] == "msom"}):
         mine = sorted(
@@ -208,7 +211,8 @@ def capacity_figure(rows: list[dict], path: Path, clones: int) -> Path:
     ax.set(
         title="cube, articulated: MSOM map size", xlabel="landmarks", ylabel="fraction of the ceiling", ylim=(0, 1.05)
     )
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # rows without the MSOM (one learner's): an empty panel
+        ax.legend(fontsize=8)
     return save(fig, path)
 
 
