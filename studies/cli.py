@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import signal
@@ -27,6 +28,7 @@ from haptics.rules.table import compile_rules
 from haptics.worlds import WORLDS, BadWorld, WorldFactory, WorldSpec, needs_physical_hand, needs_rules
 from learning.checkpoint import BadCheckpoint
 from learning.explore import BadConfig, ExploreConfig
+from learning.identify import BadIdentify
 from learning.learners import LEARNERS, learner_config
 from learning.reach import MODES, BadReachConfig, ReachConfig, reach_learner
 from studies.checkpoints import Checkpoint
@@ -65,6 +67,7 @@ USER_ERRORS = (
     BadConfig,
     BadReachConfig,
     BadSweep,
+    BadIdentify,
     NoActionAllowed,
 )
 """What a user's input can cause: reported in one line, exit code 2, never a traceback."""
@@ -509,6 +512,82 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 1 if sweep.failed else 0
 
 
+# -- identify -----------------------------------------------------------------------------------
+
+
+IDENTIFY_MODELS = Path("runs") / "identify" / "models"
+"""Where ``haptics identify`` keeps the objects' models (reused by later runs of the same set)."""
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    from learning.identify import IdentifyConfig
+    from studies.identify import (
+        SETS,
+        IdentifySpec,
+        accuracy_figure,
+        ceiling,
+        learn_models,
+        run_trials,
+        summarise,
+        summary_table,
+    )
+
+    objects = tuple(args.objects) if args.objects else SETS[args.set]
+    policies = ("random", "active") if args.policy == "both" else (args.policy,)
+    config = IdentifyConfig(
+        learner=learner_config(args.learner),
+        explore_steps=args.explore_steps,
+        calibration_steps=args.calibration_steps,
+        threshold=args.threshold,
+        max_steps=args.max_steps,
+    )
+    spec = IdentifySpec(
+        objects,
+        args.hand,
+        args.world,
+        args.landmarks,
+        args.trials,
+        args.model_seed,
+        config,
+        args.trial_world,
+        args.pose,
+    )
+    for path, what in ((args.out, "result (--out)"), (args.figure, "figure (--figure)")):
+        if path is not None:
+            check_writable(path, what)
+    recorded = objects.index(args.record_object) if args.record_object in objects else None
+    if args.record_object is not None and recorded is None:
+        raise UsageError(f"--record-object {args.record_object!r} is not in the set: {', '.join(objects)}")
+    models_dir = None if args.no_cache else args.models
+    log = (lambda m: None) if args.quiet else (lambda m: note(f"haptics identify: {m}"))
+    properties = {"objects": list(objects), "hand": spec.hand, "world": spec.world, "landmarks": spec.landmarks}
+    recorder = _recorder(args, "identify", {**properties, "policy": policies[0], "recorded": objects[recorded or 0]})
+    summaries = {}
+    with _recording(recorder):
+        with progress_bar(len(objects) * config.explore_steps, "learn the objects", not args.quiet) as tick:
+            models = learn_models(spec, models_dir, tick, log)
+        limit = ceiling(spec)
+        for policy in policies:
+            run = dataclasses.replace(spec, config=dataclasses.replace(config, policy=policy))
+            watch = recorder if policy == policies[0] else None
+            with progress_bar(len(objects) * spec.trials, f"identify ({policy})", not args.quiet, unit="trial") as tick:
+                summaries[policy] = summarise(run, run_trials(run, models, tick, watch, recorded or 0), limit)
+    result = {"policies": summaries}
+    if args.out is not None:
+        _write_json(args.out, result)
+    if args.figure is not None:
+        accuracy_figure([(p, s) for p, s in summaries.items()], args.figure)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print("\n\n".join(summary_table(s) for s in summaries.values()))
+        if args.figure is not None:
+            print(f"figure written to {args.figure}")
+        if recorder is not None:
+            print(f"recording written to {recorder.path} (open it with: rerun {recorder.path})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="haptics", description="Haptic exploration of objects by a palm/finger hand.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -649,6 +728,39 @@ def build_parser() -> argparse.ArgumentParser:
     mi.add_argument("--landmarks", type=int, default=4, help="landmarks drawn in the picture (default 4)")
     mi.add_argument("--seed", type=int, default=0, help="seed of the landmarks drawn (default 0)")
     mi.set_defaults(run=cmd_mesh_info)
+
+    idf = sub.add_parser("identify", help="learn a set of objects, then tell which one is under the hand")
+    idf.add_argument("--set", default="distinct", choices=("distinct", "similar"), help="object set (default distinct)")
+    idf.add_argument("--objects", nargs="+", metavar="OBJECT", help="objects instead of a set (" + OBJECT_HELP + ")")
+    idf.add_argument("--hand", default="articulated", choices=sorted(HANDS), help="default articulated")
+    idf.add_argument("--world", default="table", choices=WORLDS, help="default table (the physics-checked tables)")
+    idf.add_argument(
+        "--trial-world", choices=WORLDS, help="the trials' world (default --world's): mujoco for the live physics"
+    )
+    idf.add_argument(
+        "--pose", default="random", choices=("random", "same"), help="mujoco trials: each object's pose (random)"
+    )
+    idf.add_argument("--landmarks", type=_non_negative, default=4, help="tactile landmarks per object (default 4)")
+    idf.add_argument("--trials", type=_positive, default=30, help="trials per object (default 30)")
+    idf.add_argument("--policy", default="both", choices=("random", "active", "both"), help="default both")
+    idf.add_argument("--learner", default="clone", choices=LEARNERS, help="the objects' models (default clone)")
+    idf.add_argument("--explore-steps", type=_positive, default=3_000, help="steps exploring each object (3000)")
+    idf.add_argument(
+        "--calibration-steps", type=_positive, default=20_000, help="tries counting outcomes per object (20000)"
+    )
+    idf.add_argument("--threshold", type=float, default=0.9999, help="belief at which a trial decides (0.9999)")
+    idf.add_argument("--max-steps", type=_positive, default=300, help="tries at most per trial (300)")
+    idf.add_argument("--model-seed", type=_non_negative, default=0, help="seed of the objects' landmarks and models")
+    idf.add_argument("--models", type=Path, default=IDENTIFY_MODELS, help=f"models' folder (default {IDENTIFY_MODELS})")
+    idf.add_argument("--no-cache", action="store_true", help="learn the models afresh and keep them nowhere")
+    idf.add_argument("--out", type=Path, help="write the result as JSON here")
+    idf.add_argument("--figure", type=Path, metavar="PNG", help="draw accuracy against tries here")
+    record(idf)
+    idf.add_argument(
+        "--record-object", metavar="OBJECT", help="the object whose first trial is recorded (default the first)"
+    )
+    outputs(idf)
+    idf.set_defaults(run=cmd_identify)
 
     pl = sub.add_parser("plot", help="a PNG summary of a recording (hit map, unit-location map, curves)")
     pl.add_argument("recording", type=Path, metavar="PATH.rrd", help="a recording made with --record")

@@ -19,8 +19,13 @@ NAMED_POLYCUBES: dict[str, list[tuple[int, int, int]]] = {
     "T": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1), (1, 0, 2)],
     "U": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (0, 0, 1), (2, 0, 1)],
     "stairs": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1), (2, 0, 1), (2, 0, 2)],
+    "L4": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (0, 0, 1)],
+    "T4": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1)],
+    "P": [(0, 0, 0), (1, 0, 0), (2, 0, 0), (1, 0, 1), (2, 0, 1)],
 }
-"""Small polycubes, one cell deep, by name (any case): cells as ``Polycube`` takes them."""
+"""Small polycubes, one cell deep, by name (any case): cells as ``Polycube`` takes them. ``L4``
+is the L without its top cell, ``T4`` the T without its top cell, ``P`` the stairs without
+theirs: objects that differ by one cell (the similar set of ``haptics identify``)."""
 
 _SIZE_PATTERN = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 

@@ -14,6 +14,11 @@ def blueprint(command: str) -> rrb.Blueprint:
         ]
         if command == "reach"
         else [
+            rrb.TimeSeriesView(origin="/identify/belief", name="belief over objects"),
+            rrb.TextLogView(origin="/identify/tries", name="tries"),
+        ]
+        if command == "identify"
+        else [
             rrb.TimeSeriesView(origin="/metrics/p_max", name="P_max"),
             rrb.TimeSeriesView(origin="/metrics/d_geodesic", name="D_geodesic"),
         ]

@@ -317,6 +317,21 @@ class Recorder:
         if self._steps_done % self.flush_every == 0:
             self.flush()
 
+    def identify_objects(self, names) -> None:
+        """The objects of an identification, in the order of the beliefs to come."""
+        self._objects = [str(n) for n in names]
+
+    def identify_step(self, step: int, belief: np.ndarray, tried: str) -> None:
+        """``learning.identify.Observer``: one try of the recorded trial (hand ``self.hand``) and
+        the belief over objects after it."""
+        self.world_step(step)
+        time = self.sim_time if self._physics else None
+        self._buffer("belief").add(step, time, np.asarray(belief, dtype=np.float64))
+        self._buffer("tries").add(step, time, tried)
+        self._steps_done += 1
+        if self._steps_done % self.flush_every == 0:
+            self.flush()
+
     def chance(self, p_max: float, d_geodesic: float) -> None:
         """The chance levels drawn beside the curves."""
         self._chance = (p_max, d_geodesic)
@@ -425,6 +440,13 @@ class Recorder:
             rec.send_columns("check/agrees", indexes=index, columns=rr.Scalars.columns(scalars=agree))
         elif name == "scores":
             self._send_scores(steps, index)
+        elif name == "belief":
+            values = np.stack(rows)
+            for j, obj in enumerate(self._objects):
+                cols = rr.Scalars.columns(scalars=values[:, j])
+                rec.send_columns(f"identify/belief/{obj}", indexes=index, columns=cols)
+        elif name == "tries":
+            rec.send_columns("identify/tries", indexes=index, columns=rr.TextLog.columns(text=rows))
 
     def _send_scores(self, steps: np.ndarray, index: list) -> None:
         """Sliding-window means of P_max and D_geodesic over the last ``window`` steps."""

@@ -145,6 +145,10 @@ class WorldFactory:
             return TableWorld(obj, table, landmarks)
         return reference_world(obj, spec.hand, landmarks)
 
+    def with_placement(self, placement: Placement | None) -> WorldFactory:
+        """The same object (not read again) stood at ``placement`` (MuJoCo world only)."""
+        return WorldFactory(dataclasses.replace(self.spec, placement=placement), self.obj, self.log)
+
     def with_world(self, world: str, landmarks: int | str | None = None) -> WorldFactory:
         """The same object (not read again) on another world, or with another landmark count."""
         spec = dataclasses.replace(self.spec, world=world, landmarks=self.landmarks if landmarks is None else landmarks)

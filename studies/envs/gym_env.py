@@ -1,6 +1,7 @@
-"""The haptic tasks as Gymnasium environments: ``haptics/Reach-v0`` and ``haptics/Explore-v0``.
+"""The haptic tasks as Gymnasium environments: ``haptics/Reach-v0``, ``haptics/Explore-v0``
+and ``haptics/Identify-v0`` (``studies.envs.identify``).
 
-``import studies.envs`` registers both; ``gym.make("studies.envs:haptics/Reach-v0")`` imports the
+``import studies.envs`` registers them; ``gym.make("studies.envs:haptics/Reach-v0")`` imports the
 module first (what a vector environment's spawned workers need). Keyword arguments are those of
 ``studies.envs.task.HapticTask``; ``render_mode="rgb_array"`` draws the hand on the object with
 MuJoCo's renderer, which needs an OpenGL backend (``MUJOCO_GL=egl`` or ``osmesa`` headless).
@@ -17,6 +18,8 @@ from studies.envs.task import TASKS, BadEnvConfig, HapticTask
 
 IDS = {task: f"haptics/{task.capitalize()}-v0" for task in TASKS}
 """Each task's Gymnasium id."""
+IDENTIFY_ID = "haptics/Identify-v0"
+"""The identification task's id (``studies.envs.identify``: a set of objects, not one world)."""
 
 
 class HapticEnv(gym.Env):
@@ -50,7 +53,9 @@ class HapticEnv(gym.Env):
 
 
 def register() -> None:
-    """Register both tasks with Gymnasium (once)."""
+    """Register the tasks with Gymnasium (once)."""
     for task, env_id in IDS.items():
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point="studies.envs.gym_env:HapticEnv", kwargs={"task": task})
+    if IDENTIFY_ID not in gym.registry:
+        gym.register(id=IDENTIFY_ID, entry_point="studies.envs.identify:IdentifyEnv")

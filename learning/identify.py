@@ -1,0 +1,349 @@
+"""Which object is this? Telling objects apart by touch alone (issue 20; docs/model.md section 10).
+
+Each object of a set is learnt on its own, by an exploration of that object alone (any
+learner), then a **calibration walk**: the learner frozen, the hand trying actions drawn
+uniformly among those not yet tried where it stands, and counting, for every unit of the
+learner's pattern, what each action led to (its activity's share of the count). What an action
+leads to, its **outcome**, is all the hand knows of it: refused, or the input x(t) felt after it
+(the slip event, the hand's contact and bend, the landmarks). An object's model is its frozen
+learner and that table:
+
+    P_m(o | pattern, a) = sum_u pattern_u (C_m[u, a, o] + beta P_m(o | a)) / (N_m[u, a] + beta)
+    P_m(o | a)          = (C_m[a, o] + 1 / V) / (N_m[a] + 1)
+
+over a vocabulary of V outcomes (all those felt on any object of the set, and one for any
+other): a unit seen often predicts from its own counts, one seen rarely from what the action
+leads to anywhere on the object (a Dirichlet prior of strength beta centred there), so that a
+model of few counts is not confidently wrong.
+
+To identify, each object's learner follows what the hand feels on the unknown object, as if it
+were its own; the belief over objects is Bayes' rule on the outcomes each one predicted, from a
+uniform prior. A trial ends when the belief in one object reaches the threshold, or at the step
+limit; its answer is the most believed object. A **step** is one try, refused or not.
+
+Two policies choose the tries:
+
+- ``random``: uniformly among the actions not yet tried since the hand last moved (a refused
+  action is refused again where nothing moved);
+- ``active``: the untried action whose outcome is expected to tell most about the object, the
+  mutual information of the object and the outcome under the belief and the models' predictions
+  (ties broken at random); a share ``active_random`` of its tries is drawn as the random
+  policy draws them, since a greedy chooser shuttles between the places where the models
+  disagree most and counts the same disagreement again and again.
+
+No part of this reads the world's hidden state: the world is reached only through ``World``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+import numpy as np
+
+from haptics.interface import World
+from learning.explore import ExploreConfig, new_state, run
+from learning.learners import LearnerConfig, SequenceLearner, learner_config
+
+POLICIES = ("random", "active")
+REFUSED = b"refused"
+"""The outcome of a refused try (an allowed one is the bytes of its x(t) > 0.5)."""
+
+
+class BadIdentify(ValueError):
+    """An identification that cannot be run (no objects, models of different hands...)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class IdentifyConfig:
+    """How objects are learnt and told apart; defaults in docs/decisions.md."""
+
+    learner: LearnerConfig = dataclasses.field(default_factory=lambda: learner_config("clone"))
+    """The sequence learner each object's model is made of."""
+    explore_steps: int = 3_000
+    """Steps of each object's exploration (learning)."""
+    calibration_steps: int = 20_000
+    """Tries of each object's calibration walk (the learner frozen, outcomes counted)."""
+    smoothing: float = 2.0
+    """beta: the weight, in counts, of a unit's prior (what its action leads to on the object)."""
+    threshold: float = 0.9999
+    """A trial ends once the belief in one object reaches this."""
+    max_steps: int = 300
+    """A trial ends after this many tries at the latest."""
+    policy: str = "random"
+    """``random`` or ``active`` (``POLICIES``)."""
+    active_random: float = 0.5
+    """The share of the active policy's tries drawn uniformly (untried actions), so that it does
+    not shuttle between the two places its models disagree on most."""
+
+    def __post_init__(self) -> None:
+        bad = {
+            "explore_steps": self.explore_steps >= 1,
+            "calibration_steps": self.calibration_steps >= 1,
+            "smoothing": self.smoothing > 0,
+            "threshold": 0 < self.threshold <= 1,
+            "max_steps": self.max_steps >= 1,
+            "policy": self.policy in POLICIES,
+            "active_random": 0 <= self.active_random <= 1,
+        }
+        wrong = [f"{k}={getattr(self, k)!r}" for k, ok in bad.items() if not ok]
+        if wrong:
+            raise BadIdentify(f"IdentifyConfig: out of range: {', '.join(wrong)} (policies are {', '.join(POLICIES)})")
+
+
+def outcome_key(allowed: bool, x: np.ndarray) -> bytes:
+    """What one try felt, as a dictionary key."""
+    return np.packbits(np.asarray(x) > 0.5).tobytes() if allowed else REFUSED
+
+
+@dataclasses.dataclass
+class ObjectModel:
+    """One object as the hand learnt it: its frozen learner's state and its outcome counts."""
+
+    name: str
+    learner_arrays: dict[str, np.ndarray]
+    """The learner's state after exploration (``SequenceLearner.arrays``, one hand)."""
+    outcomes: list[bytes]
+    """The outcomes felt in calibration, in the order of ``counts``' last axis."""
+    counts: np.ndarray
+    """``[units, actions, len(outcomes)]`` pattern-weighted counts of each outcome."""
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The model as arrays for a checkpoint (``from_arrays`` reads them back)."""
+        width = max([len(o) for o in self.outcomes] + [1])
+        keys = np.zeros((len(self.outcomes), width + 1), dtype=np.uint8)
+        for i, o in enumerate(self.outcomes):
+            keys[i, 0] = len(o)
+            keys[i, 1 : 1 + len(o)] = np.frombuffer(o, dtype=np.uint8)
+        return {**{f"learner_{k}": v for k, v in self.learner_arrays.items()}, "outcomes": keys, "counts": self.counts}
+
+    @staticmethod
+    def from_arrays(name: str, arrays: dict[str, np.ndarray]) -> ObjectModel:
+        keys = arrays["outcomes"]
+        outcomes = [bytes(row[1 : 1 + int(row[0])]) for row in keys]
+        learner = {k.removeprefix("learner_"): v for k, v in arrays.items() if k.startswith("learner_")}
+        counts = np.asarray(arrays["counts"], dtype=np.float64)
+        if counts.ndim != 3 or counts.shape[2] != len(outcomes):
+            raise BadIdentify(f"the model of {name!r} has counts of shape {counts.shape} for {len(outcomes)} outcomes")
+        return ObjectModel(name, learner, outcomes, counts)
+
+
+def untried_choice(tried: np.ndarray, rng: np.random.Generator, score: np.ndarray | None = None) -> int:
+    """An action not in ``tried``: uniformly, or among the best of ``score`` (ties at random)."""
+    free = np.flatnonzero(~tried)
+    if score is not None:
+        best = score[free]
+        free = free[best >= best.max() - 1e-12]
+    return int(rng.choice(free))
+
+
+def frozen_copies(config: LearnerConfig, arrays: dict[str, np.ndarray], world: World, hands: int) -> SequenceLearner:
+    """``hands`` copies of a learnt learner (its one hand's state repeated), frozen."""
+    rngs = [np.random.default_rng(0) for _ in range(hands)]
+    learner = config.build(world.input_size, len(world.action_names), rngs)
+    learner.load({k: np.repeat(v, hands, axis=0) for k, v in arrays.items()})
+    learner.learning = False
+    learner.reset_context()
+    return learner
+
+
+def learn_object(
+    name: str,
+    world: World,
+    seed: int,
+    config: IdentifyConfig,
+    progress: Callable[[int], None] | None = None,
+) -> ObjectModel:
+    """Explore ``world`` (one hand) with ``config.learner``, then count outcomes on a calibration
+    walk with the learner frozen. ``world`` must be made with ``streams(seed).landmarks``'s
+    landmarks, as ``learning.explore.new_state`` asks."""
+    if world.batch_size != 1:
+        raise BadIdentify(f"an object is learnt by one hand, the world has {world.batch_size}")
+    explore = ExploreConfig(steps=config.explore_steps, heldout_steps=0, learner=config.learner)
+    state = new_state(world, [seed], explore)
+    run(state, world, progress=progress)
+    arrays = state.learner.arrays()
+    learner = frozen_copies(config.learner, arrays, world, 1)
+    rng = np.random.default_rng([seed, 20])
+    world.reset("random", [rng])
+    n_actions = len(world.action_names)
+    index: dict[bytes, int] = {}
+    rows: list[tuple[np.ndarray, int, int]] = []
+    pattern = learner.initial_pattern()[0]
+    tried = np.zeros(n_actions, bool)
+    for _ in range(config.calibration_steps):
+        if tried.all():  # a dead end: put the hand elsewhere
+            world.reset("random", [rng])
+            learner.reset_context()
+            pattern, tried = learner.initial_pattern()[0], np.zeros(n_actions, bool)
+        action = untried_choice(tried, rng)
+        percept = world.step(np.array([action]))
+        allowed = bool(percept.allowed[0])
+        key = outcome_key(allowed, percept.x[0])
+        rows.append((pattern, action, index.setdefault(key, len(index))))
+        if allowed:
+            pattern = learner.step(percept.x)[0][0]
+            tried[:] = False
+        else:
+            learner.refused(np.array([action]), np.array([True]))
+            tried[action] = True
+    counts = np.zeros((learner.pattern_size, n_actions, len(index)))
+    for p, a, o in rows:
+        counts[:, a, o] += p
+    return ObjectModel(name, arrays, list(index), counts)
+
+
+class Identifier:
+    """The belief over a set of object models for a batch of trials (one hand each), updated
+    try by try on what the hands feel."""
+
+    def __init__(self, models: Sequence[ObjectModel], config: IdentifyConfig, world: World):
+        if not models:
+            raise BadIdentify("identification needs at least one object model")
+        self.config, self.names = config, [m.name for m in models]
+        self.batch = world.batch_size
+        vocabulary: dict[bytes, int] = {}
+        for m in models:
+            for o in m.outcomes:
+                vocabulary.setdefault(o, len(vocabulary))
+        self.vocabulary = vocabulary
+        self.other = len(vocabulary)
+        V = len(vocabulary) + 1
+        self.tables, self.learners = [], []
+        for m in models:
+            units, actions, _ = m.counts.shape
+            if actions != len(world.action_names):
+                raise BadIdentify(f"the model of {m.name!r} has {actions} actions, the hand {len(world.action_names)}")
+            full = np.zeros((units, actions, V))
+            full[:, :, [vocabulary[o] for o in m.outcomes]] = m.counts
+            total = full.sum(axis=0)
+            marginal = (total + 1.0 / V) / (total.sum(axis=1, keepdims=True) + 1.0)
+            beta = config.smoothing
+            self.tables.append((full + beta * marginal) / (full.sum(axis=2, keepdims=True) + beta))
+            learner = frozen_copies(config.learner, m.learner_arrays, world, self.batch)
+            if learner.pattern_size != units:
+                raise BadIdentify(f"the model of {m.name!r} has {units} units, its learner {learner.pattern_size}")
+            self.learners.append(learner)
+        self.reset()
+
+    def reset(self, rows: np.ndarray | None = None) -> None:
+        """Start afresh (all trials, or ``rows``): uniform belief, every learner's way forgotten."""
+        rows = np.ones(self.batch, bool) if rows is None else np.asarray(rows, bool)
+        if not hasattr(self, "log_belief"):
+            self.log_belief = np.zeros((self.batch, len(self.names)))
+            self.patterns = [lr.initial_pattern() for lr in self.learners]
+        self.log_belief[rows] = 0.0
+        for i, lr in enumerate(self.learners):
+            lr.reset_context(rows)
+            self.patterns[i][rows] = lr.initial_pattern()[rows]
+
+    def lost(self, rows: np.ndarray) -> None:
+        """The hands in ``rows`` were put elsewhere (a dead end): the learners forget their way,
+        the belief over objects stays."""
+        for i, lr in enumerate(self.learners):
+            lr.reset_context(rows)
+            self.patterns[i][rows] = lr.initial_pattern()[rows]
+
+    @property
+    def belief(self) -> np.ndarray:
+        """``[B, objects]`` the posterior over objects."""
+        z = self.log_belief - self.log_belief.max(axis=1, keepdims=True)
+        p = np.exp(z)
+        return p / p.sum(axis=1, keepdims=True)
+
+    def predictions(self) -> np.ndarray:
+        """``[objects, B, actions, V]`` each model's outcome distribution for every action."""
+        return np.stack([np.einsum("bu,uav->bav", p, t) for p, t in zip(self.patterns, self.tables, strict=True)])
+
+    def information(self) -> np.ndarray:
+        """``[B, actions]`` the mutual information (nats) of object and outcome for each action."""
+        q = self.predictions()
+        w = self.belief.T[:, :, None, None]
+        mix = (w * q).sum(axis=0)
+        h_mix = -(mix * np.log(np.maximum(mix, 1e-300))).sum(axis=-1)
+        h_each = -(q * np.log(np.maximum(q, 1e-300))).sum(axis=-1)
+        return h_mix - (self.belief.T[:, :, None] * h_each).sum(axis=0)
+
+    def update(self, action: np.ndarray, allowed: np.ndarray, x: np.ndarray, active: np.ndarray) -> None:
+        """Bayes' rule on the active trials' outcomes, then the learners step on what moved."""
+        rows = np.flatnonzero(active)
+        keys = [self.vocabulary.get(outcome_key(bool(allowed[b]), x[b]), self.other) for b in rows]
+        for i, (p, t) in enumerate(zip(self.patterns, self.tables, strict=True)):
+            q = np.einsum("bu,buv->bv", p[rows], t[:, action[rows], :].transpose(1, 0, 2))
+            self.log_belief[rows, i] += np.log(q[np.arange(len(rows)), keys])
+        moved = active & allowed
+        refused = active & ~allowed
+        for i, lr in enumerate(self.learners):
+            lr.refused(action, refused)
+            if moved.any():
+                pattern, _ = lr.step(x, moved)
+                self.patterns[i][moved] = pattern[moved]
+
+
+class Observer(Protocol):
+    """Watches one trial of a batch without steering it (``haptics.recording.Recorder``)."""
+
+    hand: int
+    """The trial (hand of the batch) watched."""
+
+    def identify_step(self, step: int, belief: np.ndarray, tried: str) -> None: ...
+
+
+@dataclasses.dataclass
+class Trials:
+    """A batch of identification trials on one object."""
+
+    belief: np.ndarray
+    """``[B, max_steps + 1, objects]`` the belief before the first try and after each (held
+    after a trial's end)."""
+    decided: np.ndarray
+    """``[B]`` the tries each trial took to decide (``max_steps`` when it never did)."""
+    answer: np.ndarray
+    """``[B]`` the object each trial answered (the most believed at its end)."""
+
+
+def identify(
+    world: World, identifier: Identifier, rngs: Sequence[np.random.Generator], observer: Observer | None = None
+) -> Trials:
+    """Run one trial per hand of ``world`` (each from a random start drawn from its ``rngs``);
+    ``observer`` sees every try of its trial, until that trial ends."""
+    config, B = identifier.config, world.batch_size
+    n_actions = len(world.action_names)
+    world.reset("random", rngs)
+    identifier.reset()
+    belief = np.zeros((B, config.max_steps + 1, len(identifier.names)))
+    belief[:, 0] = identifier.belief
+    running = np.ones(B, bool)
+    decided = np.full(B, config.max_steps)
+    tried = np.zeros((B, n_actions), bool)
+    for t in range(config.max_steps):
+        stuck = running & tried.all(axis=1)
+        if stuck.any():
+            world.reset("random", rngs, rows=stuck)
+            identifier.lost(stuck)
+            tried[stuck] = False
+        score = identifier.information() if config.policy == "active" else None
+        action = np.zeros(B, dtype=np.int64)
+        for b in np.flatnonzero(running):
+            greedy = score is not None and rngs[b].random() >= config.active_random
+            action[b] = untried_choice(tried[b], rngs[b], score[b] if greedy else None)
+        percept = world.step(action, active=running)
+        identifier.update(action, percept.allowed, percept.x, running)
+        moved = running & percept.allowed
+        tried[moved] = False
+        tried[running & ~percept.allowed, action[running & ~percept.allowed]] = True
+        now = identifier.belief
+        if observer is not None and running[observer.hand]:
+            b = observer.hand
+            what = "moved" if percept.allowed[b] else "refused"
+            observer.identify_step(t, now[b], f"{world.action_names[action[b]]}: {what}")
+        belief[running, t + 1] = now[running]
+        belief[~running, t + 1] = belief[~running, t]
+        done = running & (now.max(axis=1) >= config.threshold)
+        decided[done] = t + 1
+        running &= ~done
+        if not running.any():
+            belief[:, t + 2 :] = belief[:, t + 1 : t + 2]
+            break
+    return Trials(belief=belief, decided=decided, answer=belief[:, -1].argmax(axis=1))

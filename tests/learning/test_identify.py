@@ -1,0 +1,107 @@
+"""The belief over objects (learning.identify) against hand-computed cases and scipy."""
+
+import numpy as np
+import pytest
+from scipy.stats import entropy
+
+from haptics.objects import draw_landmarks, parse_object
+from haptics.worlds import reference_world
+from learning.identify import (
+    REFUSED,
+    BadIdentify,
+    Identifier,
+    IdentifyConfig,
+    ObjectModel,
+    identify,
+    learn_object,
+    outcome_key,
+)
+from learning.learners import learner_config
+from learning.seeding import streams
+
+MSOM = learner_config("msom", side=2)
+
+
+def world(name="cube", hands=1, landmarks=2, seed=0):
+    box = parse_object(name)
+    marks = draw_landmarks(box.n_locations, landmarks, streams(seed).landmarks)
+    return reference_world(box, "articulated", [marks] * hands)
+
+
+def model(name, counts, outcomes, w):
+    """A hand-made object model on an untrained 4-unit MSOM of the world's input size."""
+    learner = MSOM.build(w.input_size, len(w.action_names), [np.random.default_rng(0)])
+    return ObjectModel(name, learner.arrays(), outcomes, np.asarray(counts, dtype=np.float64))
+
+
+def test_the_belief_is_bayes_rule_on_the_backed_off_counts():
+    w = world()
+    A = len(w.action_names)
+    felt = outcome_key(True, np.eye(w.input_size)[0])
+    counts_a = np.zeros((4, A, 2))
+    counts_a[:, 3] = [6.0, 2.0]  # action 3: refused 6 times in 8, per unit
+    counts_b = np.zeros((4, A, 1))
+    counts_b[:, 3, 0] = 1.0  # the other object: only ever felt x
+    config = IdentifyConfig(learner=MSOM, smoothing=2.0)
+    ident = Identifier([model("a", counts_a, [REFUSED, felt], w), model("b", counts_b, [felt], w)], config, w)
+    V = 3  # refused, felt, and any other
+    # object a: unit prior (C[a] + 1/V) / (N[a] + 1) over 4 units' counts 24 and 8
+    prior_a = (np.array([24.0, 8.0, 0.0]) + 1 / V) / (32 + 1)
+    p_a = (np.array([6.0, 2.0, 0.0]) + 2 * prior_a) / (8 + 2)
+    prior_b = (np.array([0.0, 4.0, 0.0]) + 1 / V) / (4 + 1)
+    p_b = (np.array([0.0, 1.0, 0.0]) + 2 * prior_b) / (1 + 2)
+    vocab = ident.vocabulary
+    assert ident.other == 2 and set(vocab) == {REFUSED, felt}
+    order = [vocab[REFUSED], vocab[felt], 2]
+    np.testing.assert_allclose(ident.predictions()[:, 0, 3][:, order], [p_a, p_b])
+    # a refused try of action 3: belief ∝ 1/2 * p(refused)
+    ident.update(np.array([3]), np.array([False]), np.zeros((1, w.input_size)), np.array([True]))
+    expected = np.array([p_a[0], p_b[0]]) / (p_a[0] + p_b[0])
+    np.testing.assert_allclose(ident.belief[0], expected)
+    # the mutual information of object and outcome, by scipy's entropies
+    q = ident.predictions()[:, 0, 3]
+    mix = expected @ q
+    mi = entropy(mix) - expected @ np.array([entropy(r) for r in q])
+    assert ident.information()[0, 3] == pytest.approx(mi)
+
+
+def test_models_of_another_hand_or_size_are_refused():
+    w = world()
+    ident_config = IdentifyConfig(learner=MSOM)
+    bad = model("a", np.zeros((4, 3, 1)), [REFUSED], w)
+    with pytest.raises(BadIdentify, match="3 actions"):
+        Identifier([bad], ident_config, w)
+    with pytest.raises(BadIdentify, match="at least one"):
+        Identifier([], ident_config, w)
+    with pytest.raises(BadIdentify, match="policy"):
+        IdentifyConfig(policy="clever")
+
+
+def test_a_model_survives_its_arrays():
+    w = world("1x1x1")
+    config = IdentifyConfig(learner=MSOM, explore_steps=50, calibration_steps=200)
+    m = learn_object("1x1x1", w, 0, config)
+    back = ObjectModel.from_arrays("1x1x1", m.arrays())
+    assert back.outcomes == m.outcomes
+    np.testing.assert_array_equal(back.counts, m.counts)
+    for k, v in m.learner_arrays.items():
+        np.testing.assert_array_equal(back.learner_arrays[k], v)
+    # the counts are the calibration walk's: one unit of activity per try
+    assert m.counts.sum() == pytest.approx(200)
+
+
+def test_a_small_box_and_a_large_one_are_told_apart_and_the_same_seeds_give_the_same_trials():
+    config = IdentifyConfig(learner=learner_config("clone", side=6), explore_steps=400, calibration_steps=3000)
+    names = ("1x1x1", "3x3x3")
+    models = [learn_object(n, world(n, seed=i), i, config) for i, n in enumerate(names)]
+    right = 0
+    for i, n in enumerate(names):
+        w = world(n, hands=8, seed=i)
+        ident = Identifier(models, config, w)
+        trials = identify(w, ident, [np.random.default_rng([s, i]) for s in range(8)])
+        right += int((trials.answer == i).sum())
+        again = identify(w, Identifier(models, config, w), [np.random.default_rng([s, i]) for s in range(8)])
+        np.testing.assert_array_equal(trials.belief, again.belief)
+        assert trials.belief.shape == (8, config.max_steps + 1, 2)
+        np.testing.assert_allclose(trials.belief.sum(axis=2), 1.0)
+    assert right >= 15  # of 16; chance is 8
