@@ -54,8 +54,8 @@ def _draw_scene(ax, scene: dict) -> None:
 
 def plot_recording(path: Path, out: Path) -> Path:
     """A PNG summary of a recording for people without the viewer: the hit map, the
-    unit-location map and the P_max / D_geodesic curves, or for ``reach`` the attempts and
-    reward per epoch."""
+    unit-location map and the P_max / D_geodesic curves, for ``reach`` the attempts and reward per
+    epoch, for ``identify`` the recorded trial's belief over objects."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -73,6 +73,7 @@ def plot_recording(path: Path, out: Path) -> Path:
         panels.append("unit_location")
     panels += [name for name in ("p_max", "d_geodesic") if any(k.startswith(f"metrics/{name}/") for k in series)]
     panels += [name for name in ("attempts", "reward") if any(k.startswith(f"reach/{name}/") for k in series)]
+    panels += ["belief"] if any(k.startswith("identify/belief/") for k in series) else []
     if not panels:
         raise BadRecordingPath(f"{path}: holds nothing to plot (no hit map, no curves)")
     fig = plt.figure(figsize=(4.6 * len(panels), 4.0))
@@ -90,6 +91,13 @@ def plot_recording(path: Path, out: Path) -> Path:
             handles = [Patch(color=np.array(c) / 255, label=f) for f, c in FACE_COLOURS.items()]
             handles.append(Patch(color="black", label="no hits"))
             ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="face")
+        elif panel == "belief":
+            for key, (timeline, x, y) in sorted(series.items()):
+                if key.startswith("identify/belief/"):
+                    ax.plot(x + 1, y, lw=1.2, label=key.rsplit("/", 1)[1])
+            ax.set(title="belief over objects (the recorded trial)", xlabel="tries", ylim=(-0.02, 1.02))
+            ax.legend(fontsize=7, ncol=2)
+            ax.grid(alpha=0.3)
         else:
             group = "metrics" if panel in ("p_max", "d_geodesic") else "reach"
             for key, (timeline, x, y) in sorted(series.items()):

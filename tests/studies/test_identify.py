@@ -96,6 +96,8 @@ def test_a_recording_holds_one_trial_and_its_belief_over_objects(haptics, tmp_pa
     np.testing.assert_array_equal(steps, same)
     assert 1 <= len(steps) <= 40 and steps[0] == 0
     np.testing.assert_allclose(small + large, 1.0)
+    drawn = haptics("plot", tmp_path / "id.rrd", "--out", tmp_path / "id.png")
+    assert drawn.code == 0 and (tmp_path / "id.png").stat().st_size > 0
     wrong = haptics(*args[:-2], "--record-object", "cube")
     assert wrong.code == 2 and "'cube' is not in the set" in wrong.err
 
