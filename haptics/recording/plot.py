@@ -92,7 +92,7 @@ def plot_recording(path: Path, out: Path) -> Path:
             handles.append(Patch(color="black", label="no hits"))
             ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, title="face")
         elif panel == "belief":
-            for key, (timeline, x, y) in sorted(series.items()):
+            for key, (_, x, y) in sorted(series.items()):
                 if key.startswith("identify/belief/"):
                     ax.plot(x + 1, y, lw=1.2, label=key.rsplit("/", 1)[1])
             ax.set(title="belief over objects (the recorded trial)", xlabel="tries", ylim=(-0.02, 1.02))
