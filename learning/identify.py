@@ -45,6 +45,7 @@ import numpy as np
 from haptics.interface import World
 from learning.explore import ExploreConfig, new_state, run
 from learning.learners import LearnerConfig, SequenceLearner, learner_config
+from learning.metrics import HitMap, top_h_hit
 
 POLICIES = ("random", "active")
 REFUSED = b"refused"
@@ -108,6 +109,10 @@ class ObjectModel:
     """The outcomes felt in calibration, in the order of ``counts``' last axis."""
     counts: np.ndarray
     """``[units, actions, len(outcomes)]`` pattern-weighted counts of each outcome."""
+    hit_map: np.ndarray | None = None
+    """``[units, locations]`` the observer's hit map of the calibration walk (winner against the
+    hand's true location, eq. 8): for scoring where the hand is thought to be, never for the
+    belief over objects."""
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The model as arrays for a checkpoint (``from_arrays`` reads them back)."""
@@ -116,7 +121,8 @@ class ObjectModel:
         for i, o in enumerate(self.outcomes):
             keys[i, 0] = len(o)
             keys[i, 1 : 1 + len(o)] = np.frombuffer(o, dtype=np.uint8)
-        return {**{f"learner_{k}": v for k, v in self.learner_arrays.items()}, "outcomes": keys, "counts": self.counts}
+        out = {**{f"learner_{k}": v for k, v in self.learner_arrays.items()}, "outcomes": keys, "counts": self.counts}
+        return out if self.hit_map is None else {**out, "hit_map": self.hit_map}
 
     @staticmethod
     def from_arrays(name: str, arrays: dict[str, np.ndarray]) -> ObjectModel:
@@ -126,7 +132,8 @@ class ObjectModel:
         counts = np.asarray(arrays["counts"], dtype=np.float64)
         if counts.ndim != 3 or counts.shape[2] != len(outcomes):
             raise BadIdentify(f"the model of {name!r} has counts of shape {counts.shape} for {len(outcomes)} outcomes")
-        return ObjectModel(name, learner, outcomes, counts)
+        hit_map = np.asarray(arrays["hit_map"], dtype=np.int64) if "hit_map" in arrays else None
+        return ObjectModel(name, learner, outcomes, counts, hit_map)
 
 
 def untried_choice(tried: np.ndarray, rng: np.random.Generator, score: np.ndarray | None = None) -> int:
@@ -172,6 +179,7 @@ def learn_object(
     rows: list[tuple[np.ndarray, int, int]] = []
     pattern = learner.initial_pattern()[0]
     tried = np.zeros(n_actions, bool)
+    hits = HitMap(1, learner.pattern_size, world.surface.n_locations)  # the observer's, for places
     for _ in range(config.calibration_steps):
         if tried.all():  # a dead end: put the hand elsewhere
             world.reset("random", [rng])
@@ -183,7 +191,8 @@ def learn_object(
         key = outcome_key(allowed, percept.x[0])
         rows.append((pattern, action, index.setdefault(key, len(index))))
         if allowed:
-            pattern = learner.step(percept.x)[0][0]
+            pattern, winner = (v[0] for v in learner.step(percept.x))
+            hits.add(np.array([winner]), world.locations())
             tried[:] = False
         else:
             learner.refused(np.array([action]), np.array([True]))
@@ -191,7 +200,7 @@ def learn_object(
     counts = np.zeros((learner.pattern_size, n_actions, len(index)))
     for p, a, o in rows:
         counts[:, a, o] += p
-    return ObjectModel(name, arrays, list(index), counts)
+    return ObjectModel(name, arrays, list(index), counts, hits.counts[0].copy())
 
 
 class Identifier:
@@ -210,7 +219,7 @@ class Identifier:
         self.vocabulary = vocabulary
         self.other = len(vocabulary)
         V = len(vocabulary) + 1
-        self.tables, self.learners = [], []
+        self.tables, self.learners, self.places = [], [], []
         for m in models:
             units, actions, _ = m.counts.shape
             if actions != len(world.action_names):
@@ -225,18 +234,25 @@ class Identifier:
             if learner.pattern_size != units:
                 raise BadIdentify(f"the model of {m.name!r} has {units} units, its learner {learner.pattern_size}")
             self.learners.append(learner)
+            self.places.append(None if m.hit_map is None else _given_unit(m.hit_map))
+        self.log_belief = np.zeros((self.batch, len(self.names)))
+        """``[B, objects]`` the log-belief, up to a constant per trial."""
+        self.patterns = [lr.initial_pattern() for lr in self.learners]
+        """Per model, ``[B, units]``: its learner's pattern after what each hand felt."""
         self.reset()
+
+    def place_posterior(self, m: int) -> np.ndarray | None:
+        """``[B, locations]`` where model ``m`` has the hand, by its calibration's hit map (None
+        without one)."""
+        if self.places[m] is None:
+            return None
+        return self.patterns[m] @ self.places[m]
 
     def reset(self, rows: np.ndarray | None = None) -> None:
         """Start afresh (all trials, or ``rows``): uniform belief, every learner's way forgotten."""
         rows = np.ones(self.batch, bool) if rows is None else np.asarray(rows, bool)
-        if not hasattr(self, "log_belief"):
-            self.log_belief = np.zeros((self.batch, len(self.names)))
-            self.patterns = [lr.initial_pattern() for lr in self.learners]
         self.log_belief[rows] = 0.0
-        for i, lr in enumerate(self.learners):
-            lr.reset_context(rows)
-            self.patterns[i][rows] = lr.initial_pattern()[rows]
+        self.lost(rows)
 
     def lost(self, rows: np.ndarray) -> None:
         """The hands in ``rows`` were put elsewhere (a dead end): the learners forget their way,
@@ -290,6 +306,12 @@ class Observer(Protocol):
     def identify_step(self, step: int, belief: np.ndarray, tried: str) -> None: ...
 
 
+def _given_unit(counts: np.ndarray) -> np.ndarray:
+    """Eq. (8) from a hit map's counts: p(location | unit), uniform for a unit never a winner."""
+    totals = counts.sum(axis=1, keepdims=True)
+    return np.where(totals > 0, counts / np.maximum(totals, 1), 1.0 / counts.shape[1])
+
+
 @dataclasses.dataclass
 class Trials:
     """A batch of identification trials on one object."""
@@ -301,6 +323,11 @@ class Trials:
     """``[B]`` the tries each trial took to decide (``max_steps`` when it never did)."""
     answer: np.ndarray
     """``[B]`` the object each trial answered (the most believed at its end)."""
+    place: np.ndarray | None = None
+    """``[B]`` for an observer: whether the answered object's model had the hand where it was at
+    the trial's end (P_max's hit, ties in expectation; NaN where that model has no hit map or
+    another number of locations). It means something only where the answer is right: the
+    world's locations are then the model's."""
 
 
 def identify(
@@ -346,4 +373,17 @@ def identify(
         if not running.any():
             belief[:, t + 2 :] = belief[:, t + 1 : t + 2]
             break
-    return Trials(belief=belief, decided=decided, answer=belief[:, -1].argmax(axis=1))
+    answer = belief[:, -1].argmax(axis=1)
+    return Trials(belief=belief, decided=decided, answer=answer, place=_places(world, identifier, answer))
+
+
+def _places(world: World, identifier: Identifier, answer: np.ndarray) -> np.ndarray | None:
+    """The observer's score of where each trial's answered model has the hand (``Trials.place``)."""
+    place = np.full(world.batch_size, np.nan)
+    actual = world.locations()
+    for m in np.unique(answer):
+        posterior = identifier.place_posterior(int(m))
+        rows = answer == m
+        if posterior is not None and posterior.shape[1] == world.surface.n_locations:
+            place[rows] = top_h_hit(posterior[rows], actual[rows], 1)
+    return place

@@ -40,7 +40,7 @@ SETS: dict[str, tuple[str, ...]] = {
 }
 """The object sets by name: ten distinct boxes and polycubes (the default), and ten that differ
 from another of the set by one cell (3x1x1 and 4x1x1; L4 and L, U; T4 and T; 2x1x2, P, stairs)."""
-MODEL_FORMAT = "haptics-object-model/1"
+MODEL_FORMAT = "haptics-object-model/2"
 POSES = {"random": " (each trial's object at a random pose)", "same": " (the objects at the origin)"}
 
 
@@ -194,10 +194,16 @@ def run_trials(
         if watched is not None:
             watched.attach(world)
             watched.identify_objects(spec.objects)
-        out.append(identify(world, identifier, rngs, watched))
+        out.append(_right_places(identify(world, identifier, rngs, watched), i))
         if progress is not None:
             progress(spec.trials)
     return out
+
+
+def _right_places(trials: Trials, i: int) -> Trials:
+    """Where the answer is not object ``i`` its place score is NaN (another object's locations)."""
+    trials.place = np.where(trials.answer == i, trials.place, np.nan)
+    return trials
 
 
 # -- what can be told apart ----------------------------------------------------------------------
@@ -295,6 +301,9 @@ def summarise(spec: IdentifySpec, trials: Sequence[Trials], ceiling_of: dict | N
     decided = np.concatenate([tr.decided for tr in trials])
     reached = np.concatenate([tr.belief[:, -1].max(axis=1) >= spec.config.threshold for tr in trials])
     correct = int(np.trace(confusion))
+    place = np.concatenate([tr.place for tr in trials])
+    sizes = np.concatenate([np.full(spec.trials, f.obj.n_locations) for f in factories(spec)])
+    scored = ~np.isnan(place)
     lo, hi = wilson(np.array([correct]), total)
     return {
         "objects": list(spec.objects),
@@ -316,6 +325,8 @@ def summarise(spec: IdentifySpec, trials: Sequence[Trials], ceiling_of: dict | N
         "accuracy_by_step": (right_by_step / total).round(6).tolist(),
         "accuracy_by_step_ci95": [low.round(6).tolist(), high.round(6).tolist()],
         "confusion": confusion.tolist(),
+        "place_at_answer": float(place[scored].mean()) if scored.any() else None,
+        "place_chance": float((1.0 / sizes[scored]).mean()) if scored.any() else None,
         "ceiling": ceiling_of,
     }
 
@@ -334,6 +345,14 @@ def summary_table(summary: dict) -> str:
         f"decided (belief >= {summary['threshold']}) in {summary['decided_share']:.0%} of trials; median "
         f"{summary['median_steps']:.0f} tries (quartiles {summary['steps_ci'][0]:.0f} to {summary['steps_ci'][1]:.0f}, "
         f"limit {summary['max_steps']})",
+        *(
+            []
+            if summary["place_at_answer"] is None
+            else [
+                f"where on the object, at a right answer: the most probable location right in "
+                f"{summary['place_at_answer']:.3f} of trials (chance {summary['place_chance']:.3f})"
+            ]
+        ),
         "",
         "confusion (rows: the object under the hand; columns: the answer)",
     ]

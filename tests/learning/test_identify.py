@@ -105,3 +105,17 @@ def test_a_small_box_and_a_large_one_are_told_apart_and_the_same_seeds_give_the_
         assert trials.belief.shape == (8, config.max_steps + 1, 2)
         np.testing.assert_allclose(trials.belief.sum(axis=2), 1.0)
     assert right >= 15  # of 16; chance is 8
+
+
+def test_where_every_square_is_a_landmark_the_answered_model_knows_where_the_hand_is():
+    clone = learner_config("clone", side=6, first_fit=150)  # fits at 150 and 300 steps
+    config = IdentifyConfig(learner=clone, explore_steps=300, calibration_steps=2000)
+    models = [learn_object(n, world(n, landmarks=6, seed=i), i, config) for i, n in enumerate(("1x1x1", "2x1x1"))]
+    assert models[0].hit_map.shape == (36, 6) and models[0].hit_map.sum() > 0
+    w = world("1x1x1", hands=10, landmarks=6)
+    trials = identify(w, Identifier(models, config, w), [np.random.default_rng([s, 0]) for s in range(10)])
+    right = trials.answer == 0
+    assert right.sum() >= 9
+    # each square felt as its own landmark: the hand is placed at three times chance (1/6) or more
+    # (36 clones for the box's 72 hand states: some share; 0.8 here)
+    assert np.nanmean(trials.place[right]) >= 3 / 6

@@ -72,6 +72,7 @@ def test_identify_on_the_command_line(haptics, tmp_path):
         assert len(s["accuracy_by_step"]) == 61
         assert s["ceiling"]["accuracy"] == pytest.approx(1.0)
         assert 0 <= s["accuracy"] <= 1 and s["accuracy_ci95"][0] <= s["accuracy"] <= s["accuracy_ci95"][1]
+        assert 0 <= s["place_at_answer"] <= 1 and 1 / 54 <= s["place_chance"] <= 1 / 6  # 6 and 54 locations
     assert (tmp_path / "acc.png").stat().st_size > 0
     table = haptics(*args, "--policy", "random")
     assert table.code == 0 and "confusion" in table.out and "against a ceiling of 1.000" in table.out
