@@ -302,11 +302,13 @@ def summarise(spec: IdentifySpec, trials: Sequence[Trials], ceiling_of: dict | N
     reached = np.concatenate([tr.belief[:, -1].max(axis=1) >= spec.config.threshold for tr in trials])
     correct = int(np.trace(confusion))
     place = np.concatenate([tr.place for tr in trials])
-    sizes = np.concatenate([np.full(spec.trials, f.obj.n_locations) for f in factories(spec)])
+    made = factories(spec)
+    sizes = np.concatenate([np.full(spec.trials, f.obj.n_locations) for f in made])
     scored = ~np.isnan(place)
     lo, hi = wilson(np.array([correct]), total)
     return {
         "objects": list(spec.objects),
+        "names": [f.obj.name for f in made],
         "hand": spec.hand,
         "world": spec.world,
         "trial_world": spec.trial_world or spec.world,
@@ -356,7 +358,7 @@ def summary_table(summary: dict) -> str:
         "",
         "confusion (rows: the object under the hand; columns: the answer)",
     ]
-    names = summary["objects"]
+    names = summary.get("names", summary["objects"])
     width = max(len(s) for s in names)
     lines.append(" " * (width + 1) + " ".join(f"{k:>3}" for k in range(len(names))))
     for k, (name, row) in enumerate(zip(names, summary["confusion"], strict=True)):
