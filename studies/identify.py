@@ -184,9 +184,8 @@ def run_trials(
                 parts.append(identify(world, Identifier(models, spec.config, world), [rng], watched))
                 if progress is not None:
                     progress(1)
-            out.append(
-                Trials(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("belief", "decided", "answer")))
-            )
+            fields = ("belief", "decided", "answer", "place")
+            out.append(_right_places(Trials(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields)), i))
             continue
         world = factory.build([landmarks] * spec.trials)
         identifier = Identifier(models, spec.config, world)

@@ -7,7 +7,7 @@ import pytest
 
 from learning.identify import BadIdentify, IdentifyConfig
 from learning.learners import learner_config
-from studies.identify import IdentifySpec, ceiling, learn_models, wilson
+from studies.identify import IdentifySpec, ceiling, learn_models, summarise, wilson
 
 
 def spec(objects, landmarks=0, hand="articulated", **config):
@@ -131,6 +131,8 @@ def test_trials_on_the_live_physics_stand_each_object_at_a_pose_of_its_own(monke
     trials = run_trials(s, models)
     assert [p[:2] for p in poses] == [("1x1x1", "mujoco")] * 2 + [("2x1x1", "mujoco")] * 2
     assert len({p[2:] for p in poses}) == 4  # every trial its own pose
-    for tr in trials:
-        assert tr.belief.shape == (2, 5, 2)
+    for i, tr in enumerate(trials):
+        assert tr.belief.shape == (2, 5, 2) and tr.place.shape == (2,)
         np.testing.assert_allclose(tr.belief.sum(axis=2), 1.0)
+        assert np.isnan(tr.place[tr.answer != i]).all()
+    assert summarise(s, trials, None)["accuracy"] >= 0  # the summary reads the posed trials' places
