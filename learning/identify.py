@@ -136,6 +136,13 @@ class ObjectModel:
         return ObjectModel(name, learner, outcomes, counts, hit_map)
 
 
+def _location_given_unit(counts: np.ndarray) -> np.ndarray:
+    """Eq. (8) of one hit map's counts ``[units, locations]``, as ``HitMap`` works it out."""
+    hits = HitMap(1, *counts.shape)
+    hits.load(counts[None])
+    return hits.location_given_unit()[0]
+
+
 def untried_choice(tried: np.ndarray, rng: np.random.Generator, score: np.ndarray | None = None) -> int:
     """An action not in ``tried``: uniformly, or among the best of ``score`` (ties at random)."""
     free = np.flatnonzero(~tried)
@@ -234,7 +241,7 @@ class Identifier:
             if learner.pattern_size != units:
                 raise BadIdentify(f"the model of {m.name!r} has {units} units, its learner {learner.pattern_size}")
             self.learners.append(learner)
-            self.places.append(None if m.hit_map is None else _given_unit(m.hit_map))
+            self.places.append(None if m.hit_map is None else _location_given_unit(m.hit_map))
         self.log_belief = np.zeros((self.batch, len(self.names)))
         """``[B, objects]`` the log-belief, up to a constant per trial."""
         self.patterns = [lr.initial_pattern() for lr in self.learners]
@@ -304,12 +311,6 @@ class Observer(Protocol):
     """The trial (hand of the batch) watched."""
 
     def identify_step(self, step: int, belief: np.ndarray, tried: str) -> None: ...
-
-
-def _given_unit(counts: np.ndarray) -> np.ndarray:
-    """Eq. (8) from a hit map's counts: p(location | unit), uniform for a unit never a winner."""
-    totals = counts.sum(axis=1, keepdims=True)
-    return np.where(totals > 0, counts / np.maximum(totals, 1), 1.0 / counts.shape[1])
 
 
 @dataclasses.dataclass

@@ -33,6 +33,7 @@ from haptics.worlds.factory import WorldFactory, WorldSpec
 from learning.identify import BadIdentify, Identifier, IdentifyConfig, ObjectModel, Trials, identify, learn_object
 from learning.learners import as_dict
 from learning.seeding import streams
+from studies.structure import Structure, minimal_quotient
 
 SETS: dict[str, tuple[str, ...]] = {
     "distinct": ("1x1x1", "2x1x1", "2x2x1", "cube", "cuboid", "3x3x1", "3x3x3", "L", "T", "U"),
@@ -177,10 +178,7 @@ def run_trials(
             for seed, rng in enumerate(rngs):
                 pose = Placement.random(np.random.default_rng([seed, i, 1]))
                 world = factory.with_placement(pose).build([landmarks])
-                watched = recorder if i == recorded and seed == 0 else None
-                if watched is not None:
-                    watched.attach(world)
-                    watched.identify_objects(spec.objects)
+                watched = _watch(recorder if i == recorded and seed == 0 else None, world, spec)
                 parts.append(identify(world, Identifier(models, spec.config, world), [rng], watched))
                 if progress is not None:
                     progress(1)
@@ -189,14 +187,19 @@ def run_trials(
             continue
         world = factory.build([landmarks] * spec.trials)
         identifier = Identifier(models, spec.config, world)
-        watched = recorder if i == recorded else None
-        if watched is not None:
-            watched.attach(world)
-            watched.identify_objects(spec.objects)
+        watched = _watch(recorder if i == recorded else None, world, spec)
         out.append(_right_places(identify(world, identifier, rngs, watched), i))
         if progress is not None:
             progress(spec.trials)
     return out
+
+
+def _watch(recorder, world, spec: IdentifySpec):
+    """``recorder`` attached to ``world`` (its first hand's trial), or None."""
+    if recorder is not None:
+        recorder.attach(world)
+        recorder.identify_objects(spec.objects)
+    return recorder
 
 
 def _right_places(trials: Trials, i: int) -> Trials:
@@ -208,9 +211,10 @@ def _right_places(trials: Trials, i: int) -> Trials:
 # -- what can be told apart ----------------------------------------------------------------------
 
 
-def _feelings(world) -> tuple[np.ndarray, np.ndarray]:
-    """Per state, the bytes of what x(t) holds there (state bits and landmark bits), and the
-    event of every action (-1: refused)."""
+def _feelings(world) -> tuple[list[bytes], np.ndarray, np.ndarray]:
+    """Per state, the bytes of what x(t) holds there (state bits and landmark bits, as wide as
+    x(t) has them, so that they compare across objects), the event of every action (-1:
+    refused) and the next state (-1: refused)."""
     a = world.automaton()
     bits = a.state_bits > 0.5
     n_landmarks = world.input_size - len(world.action_names) - bits.shape[1]
@@ -237,16 +241,9 @@ def start_classes(worlds: Sequence) -> list[np.ndarray]:
         offsets.append(offsets[-1] + len(feel))
     event, nxt = np.concatenate(events), np.concatenate(nexts)
     ids: dict[bytes, int] = {}
-    classes = np.array([ids.setdefault(k, len(ids)) for k in keys], dtype=np.int64)
-    _, classes = np.unique(classes, return_inverse=True)  # labelled 0..n-1, as refinement leaves them
-    classes = classes.ravel()
-    while True:
-        after = np.where(nxt >= 0, classes[np.maximum(nxt, 0)], -1)
-        _, refined = np.unique(np.concatenate([classes[:, None], event, after], axis=1), axis=0, return_inverse=True)
-        refined = refined.ravel()
-        if refined.max() == classes.max():
-            break
-        classes = refined
+    symbol = np.array([ids.setdefault(k, len(ids)) for k in keys], dtype=np.int64)
+    union = Structure(next=nxt, event=event, symbol=symbol, location=np.zeros(len(symbol), np.int64), start=0)
+    classes = minimal_quotient(union)
     after = np.where(nxt >= 0, classes[np.maximum(nxt, 0)], -1)
     _, start = np.unique(np.concatenate([event, after], axis=1), axis=0, return_inverse=True)
     start = start.ravel()
