@@ -124,6 +124,14 @@ class TouchHands(PhysicalHands):
         """Per hand, whether it lay down with the compliant servo when it was last placed."""
         self._dt = self.config.scene.timestep
 
+    def set_placement(self, placement: Placement) -> None:
+        """``PhysicalHands.set_placement``, in the compliant scenes too (slides and holds on a
+        curved surface run in them)."""
+        super().set_placement(placement)
+        for m in {id(mm): mm for mm in getattr(self, "_sliding", []) + getattr(self, "_lying", [])}.values():
+            m.body_pos[self._object_body] = placement.pos
+            m.body_quat[self._object_body] = placement.quat()
+
     def snapshot(self) -> dict[str, np.ndarray]:
         """``PhysicalHands.snapshot``, and what each hand has learnt by touch since it was put
         down: whether the surface is curved."""

@@ -47,3 +47,23 @@ def test_a_pose_is_parsed_or_refused():
     for bad in ("1,2,3", "a,b,c,d,e,f", "0,0,0,0,0,nan"):
         with pytest.raises(ValueError, match="X,Y,Z,RX,RY,RZ"):
             Placement.parse(bad)
+
+
+def test_a_curved_object_moved_after_it_was_built_feels_as_one_built_there(sphere):
+    """Slides on a curved surface run in the compliant scenes: standing the object elsewhere
+    (``set_placement``, as before a held-out phase) moves it in those too."""
+    from haptics.worlds import CurvedWorld
+
+    pose = Placement.random(np.random.default_rng(5))
+
+    def curved_walk(world):
+        world.reset("random", [np.random.default_rng(1)])
+        rng = np.random.default_rng(0)
+        return np.array([world.step(rng.integers(10, size=1)).x for _ in range(25)])
+
+    landmarks = [np.array([3, 30])]
+    built_there = curved_walk(CurvedWorld(sphere, landmarks, placement=pose))
+    moved = CurvedWorld(sphere, landmarks)
+    moved.set_placement(pose)
+    assert np.array_equal(curved_walk(moved), built_there)
+    assert (built_there.sum(axis=2) > 0).mean() > 0.3  # the walk did slide
