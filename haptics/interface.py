@@ -21,6 +21,12 @@ Start = Literal["random", "rl"]
 """Where ``World.reset`` puts a hand: a uniformly drawn reachable state, or the RL start."""
 
 
+SHAPE_ACTIONS = frozenset({"bend_finger", "unbend_finger", "unbend_palm", "bend_palm"})
+"""The actions, by name, that move the hand's joints only: it changes its shape, its palm neither
+slides nor turns (``haptics.rules.actions`` names them; a hand knows which of its own commands
+these are)."""
+
+
 class NoActionAllowed(RuntimeError):
     """A hand reached a state in which no action is allowed (the world is broken)."""
 

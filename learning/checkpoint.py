@@ -151,6 +151,7 @@ def explore_arrays(state: ExploreState) -> tuple[dict[str, np.ndarray], dict]:
         "hits": state.hits.counts,
         "pattern": state.pattern,
         **{f"online_{k}": getattr(state.online, k) for k in TRACES},
+        **{f"dead_{k}": v for k, v in state.dead_ends.arrays().items()},
     }
     if state.held_out is not None:
         arrays.update({f"held_out_{k}": getattr(state.held_out, k) for k in TRACES})
@@ -188,6 +189,9 @@ def restore_explore(state: ExploreState, arrays: dict[str, np.ndarray], facts: d
                 _check_shape(f"held_out_{k}", arrays[f"held_out_{k}"], getattr(state.held_out, k))
                 getattr(state.held_out, k)[...] = arrays[f"held_out_{k}"]
         state.pattern = np.array(arrays["pattern"], dtype=np.float64)
+        dead = {k.removeprefix("dead_"): v for k, v in arrays.items() if k.startswith("dead_")}
+        if dead:  # a checkpoint older than the trap rule has none: nothing remembered
+            state.dead_ends.load(dead)
     except (KeyError, ValueError) as e:
         if isinstance(e, BadCheckpoint):
             raise

@@ -7,8 +7,9 @@ generator learns whether it was allowed; refused ones are followed by another sa
 one is allowed. The executed action's x(t) goes to the learner, and the metrics score the new
 pattern against the hit map as it stood before this step, then add the step to it. A hand that
 has tried every action of a step and had none allowed is at a dead end (a crevice, a spike of a
-curved object): it is put elsewhere (``World.reset`` of that hand, drawn from the phase's own
-stream), starts a new sequence there, and the step goes on.
+curved object), and so is one that only its joints can move (``learning.dead_ends``): it is put
+elsewhere (``World.reset`` of that hand, drawn from the phase's own stream), starts a new
+sequence there, and the step goes on.
 
 A run is an ``ExploreState`` stepped to its end by ``run``: the online phase (learning), then
 the held-out phase (everything frozen, a fresh start). Everything a run needs to go on lives in
@@ -25,6 +26,7 @@ import numpy as np
 
 from haptics.interface import NoActionAllowed, World
 from learning import learners
+from learning.dead_ends import DeadEnds
 from learning.generator import ActionGenerator, GeneratorConfig
 from learning.learners import LearnerConfig, MSOMConfig, SequenceLearner
 from learning.metrics import HitMap, Levels, chance, expected_geodesic, symmetry_ceiling, top_h_hit
@@ -198,6 +200,8 @@ class ExploreState:
     """Steps done in the current phase."""
     pattern: np.ndarray | None = None
     """``[B, n]`` each hand's current pattern."""
+    dead_ends: DeadEnds | None = None
+    """What each hand has tried since it last moved, and where its joints alone took it."""
 
     @property
     def steps_done(self) -> int:
@@ -256,6 +260,7 @@ def new_state(
         hits=HitMap(len(seeds), model.pattern_size, world.surface.n_locations),
         online=PhaseTrace.empty(len(seeds), config.steps),
         held_out=None,
+        dead_ends=DeadEnds(world.action_names, len(seeds), world.input_size),
     )
     world.reset("random", [r.start for r in rng])
     _start_phase(state)
@@ -266,6 +271,8 @@ def _start_phase(state: ExploreState) -> None:
     state.t = 0
     state.pattern = state.learner.initial_pattern()
     state.learner.reset_context()
+    if state.dead_ends is not None:
+        state.dead_ends.placed(np.ones(len(state.seeds), bool))
 
 
 def _freeze(state: ExploreState) -> None:
@@ -278,17 +285,18 @@ def step(state: ExploreState, world: World, observer: Observer | None = None) ->
     """One step of the current phase, for every hand."""
     trace = state.online if state.phase == ONLINE else state.held_out
     t, rngs = state.t, state.phase_rngs()
-    batch, n_actions = world.batch_size, len(world.action_names)
+    batch = world.batch_size
     learner, generator, hits = state.learner, state.generator, state.hits
-    tried = np.zeros((batch, n_actions), bool)
+    ends = state.dead_ends
     pending = np.ones(batch, bool)
     x = np.zeros((batch, world.input_size))
     placed = np.zeros(batch, dtype=np.int64)
     while pending.any():
-        stuck = pending & tried.all(axis=1)
+        stuck = pending & ends.stuck()
         if stuck.any():
-            # A dead end (a crevice, a spike): nothing is allowed here, so the hand is put elsewhere,
-            # drawn from the phase's own stream, and starts a new sequence there.
+            # A dead end (a crevice, a spike; a hand its joints alone can move): nothing leads
+            # anywhere from here, so the hand is put elsewhere, drawn from the phase's own stream,
+            # and starts a new sequence there.
             placed[stuck] += 1
             if placed.max() > MAX_PLACEMENTS:
                 raise NoActionAllowed(
@@ -297,13 +305,13 @@ def step(state: ExploreState, world: World, observer: Observer | None = None) ->
             world.reset("random", rngs, rows=stuck)
             learner.reset_context(stuck)
             state.pattern = np.where(stuck[:, None], learner.initial_pattern(), state.pattern)
-            tried[stuck] = False
+            ends.placed(stuck)
         hidden, probs = generator.forward(state.pattern)
-        action = sample_untried(probs.numpy(), tried, pending, rngs)
+        action = sample_untried(probs.numpy(), ends.tried, pending, rngs)
         percept = world.step(action, active=pending)
         generator.train(state.pattern, hidden, probs, action, percept.allowed, pending)
         learner.refused(action, pending & ~percept.allowed)
-        tried[pending, action[pending]] = True
+        ends.record(action, percept.allowed, percept.x, pending)
         trace.tries[pending, t] += 1
         x[percept.allowed] = percept.x[percept.allowed]
         pending &= ~percept.allowed

@@ -2,7 +2,8 @@
 
 Each object of a set is learnt on its own, by an exploration of that object alone (any
 learner), then a **calibration walk**: the learner frozen, the hand trying actions drawn
-uniformly among those not yet tried where it stands, and counting, for every unit of the
+uniformly among those not yet tried where it stands (and put down afresh as often as a trial
+starts, so that the walk meets what the trials meet), and counting, for every unit of the
 learner's pattern, what each action led to (its activity's share of the count). What an action
 leads to, its **outcome**, is all the hand knows of it: refused, or the input x(t) felt after it
 (the slip event, the hand's contact and bend, the landmarks). An object's model is its frozen
@@ -43,6 +44,7 @@ from typing import Protocol
 import numpy as np
 
 from haptics.interface import World
+from learning.dead_ends import DeadEnds
 from learning.explore import ExploreConfig, new_state, run
 from learning.learners import LearnerConfig, SequenceLearner, learner_config
 from learning.metrics import HitMap, top_h_hit
@@ -64,8 +66,12 @@ class IdentifyConfig:
     """The sequence learner each object's model is made of."""
     explore_steps: int = 3_000
     """Steps of each object's exploration (learning)."""
-    calibration_steps: int = 20_000
+    calibration_steps: int = 50_000
     """Tries of each object's calibration walk (the learner frozen, outcomes counted)."""
+    calibration_restart: int = 300
+    """Tries after which the calibration walk's hand is put down elsewhere, as each trial's is
+    (0: only at dead ends): what a hand meets after it is put down is counted as often as trials
+    meet it. The default is ``max_steps``'s."""
     smoothing: float = 2.0
     """beta: the weight, in counts, of a unit's prior (what its action leads to on the object)."""
     threshold: float = 0.9999
@@ -82,6 +88,7 @@ class IdentifyConfig:
         bad = {
             "explore_steps": self.explore_steps >= 1,
             "calibration_steps": self.calibration_steps >= 1,
+            "calibration_restart": self.calibration_restart >= 0,
             "smoothing": self.smoothing > 0,
             "threshold": 0 < self.threshold <= 1,
             "max_steps": self.max_steps >= 1,
@@ -177,7 +184,13 @@ def learn_object(
     explore = ExploreConfig(steps=config.explore_steps, heldout_steps=0, learner=config.learner)
     state = new_state(world, [seed], explore)
     run(state, world, progress=progress)
-    arrays = state.learner.arrays()
+    return calibrate(name, state.learner.arrays(), world, seed, config)
+
+
+def calibrate(name: str, arrays: dict[str, np.ndarray], world: World, seed: int, config: IdentifyConfig) -> ObjectModel:
+    """The model of a learner learnt on ``world`` (its ``arrays``): its outcome counts on a
+    calibration walk of ``config.calibration_steps`` tries with the learner frozen, the hand put
+    down afresh every ``config.calibration_restart`` tries and at dead ends."""
     learner = frozen_copies(config.learner, arrays, world, 1)
     rng = np.random.default_rng([seed, 20])
     world.reset("random", [rng])
@@ -185,25 +198,26 @@ def learn_object(
     index: dict[bytes, int] = {}
     rows: list[tuple[np.ndarray, int, int]] = []
     pattern = learner.initial_pattern()[0]
-    tried = np.zeros(n_actions, bool)
+    ends = DeadEnds(world.action_names, 1, world.input_size)
     hits = HitMap(1, learner.pattern_size, world.surface.n_locations)  # the observer's, for places
-    for _ in range(config.calibration_steps):
-        if tried.all():  # a dead end: put the hand elsewhere
+    restart = config.calibration_restart
+    for t in range(config.calibration_steps):
+        if ends.stuck()[0] or (restart and t and t % restart == 0):  # put the hand down elsewhere
             world.reset("random", [rng])
             learner.reset_context()
-            pattern, tried = learner.initial_pattern()[0], np.zeros(n_actions, bool)
-        action = untried_choice(tried, rng)
+            pattern = learner.initial_pattern()[0]
+            ends.placed(np.ones(1, bool))
+        action = untried_choice(ends.tried[0], rng)
         percept = world.step(np.array([action]))
+        ends.record(np.array([action]), percept.allowed, percept.x, np.ones(1, bool))
         allowed = bool(percept.allowed[0])
         key = outcome_key(allowed, percept.x[0])
         rows.append((pattern, action, index.setdefault(key, len(index))))
         if allowed:
             pattern, winner = (v[0] for v in learner.step(percept.x))
             hits.add(np.array([winner]), world.locations())
-            tried[:] = False
         else:
             learner.refused(np.array([action]), np.array([True]))
-            tried[action] = True
     counts = np.zeros((learner.pattern_size, n_actions, len(index)))
     for p, a, o in rows:
         counts[:, a, o] += p
@@ -337,30 +351,27 @@ def identify(
     """Run one trial per hand of ``world`` (each from a random start drawn from its ``rngs``);
     ``observer`` sees every try of its trial, until that trial ends."""
     config, B = identifier.config, world.batch_size
-    n_actions = len(world.action_names)
     world.reset("random", rngs)
     identifier.reset()
     belief = np.zeros((B, config.max_steps + 1, len(identifier.names)))
     belief[:, 0] = identifier.belief
     running = np.ones(B, bool)
     decided = np.full(B, config.max_steps)
-    tried = np.zeros((B, n_actions), bool)
+    ends = DeadEnds(world.action_names, B, world.input_size)
     for t in range(config.max_steps):
-        stuck = running & tried.all(axis=1)
+        stuck = running & ends.stuck()
         if stuck.any():
             world.reset("random", rngs, rows=stuck)
             identifier.lost(stuck)
-            tried[stuck] = False
+            ends.placed(stuck)
         score = identifier.information() if config.policy == "active" else None
         action = np.zeros(B, dtype=np.int64)
         for b in np.flatnonzero(running):
             greedy = score is not None and rngs[b].random() >= config.active_random
-            action[b] = untried_choice(tried[b], rngs[b], score[b] if greedy else None)
+            action[b] = untried_choice(ends.tried[b], rngs[b], score[b] if greedy else None)
         percept = world.step(action, active=running)
         identifier.update(action, percept.allowed, percept.x, running)
-        moved = running & percept.allowed
-        tried[moved] = False
-        tried[running & ~percept.allowed, action[running & ~percept.allowed]] = True
+        ends.record(action, percept.allowed, percept.x, running)
         now = identifier.belief
         if observer is not None and running[observer.hand]:
             b = observer.hand

@@ -538,6 +538,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         learner=learner_config(args.learner),
         explore_steps=args.explore_steps,
         calibration_steps=args.calibration_steps,
+        calibration_restart=args.max_steps,  # the calibration walk starts afresh as often as trials do
         threshold=args.threshold,
         max_steps=args.max_steps,
     )
@@ -746,10 +747,15 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument("--learner", default="clone", choices=LEARNERS, help="the objects' models (default clone)")
     idf.add_argument("--explore-steps", type=_positive, default=3_000, help="steps exploring each object (3000)")
     idf.add_argument(
-        "--calibration-steps", type=_positive, default=20_000, help="tries counting outcomes per object (20000)"
+        "--calibration-steps", type=_positive, default=50_000, help="tries counting outcomes per object (50000)"
     )
     idf.add_argument("--threshold", type=float, default=0.9999, help="belief at which a trial decides (0.9999)")
-    idf.add_argument("--max-steps", type=_positive, default=300, help="tries at most per trial (300)")
+    idf.add_argument(
+        "--max-steps",
+        type=_positive,
+        default=300,
+        help="tries at most per trial, and between fresh starts of the calibration walk (300)",
+    )
     idf.add_argument("--model-seed", type=_non_negative, default=0, help="seed of the objects' landmarks and models")
     idf.add_argument("--models", type=Path, default=IDENTIFY_MODELS, help=f"models' folder (default {IDENTIFY_MODELS})")
     idf.add_argument("--no-cache", action="store_true", help="learn the models afresh and keep them nowhere")

@@ -41,7 +41,7 @@ SETS: dict[str, tuple[str, ...]] = {
 }
 """The object sets by name: ten distinct boxes and polycubes (the default), and ten that differ
 from another of the set by one cell (3x1x1 and 4x1x1; L4 and L, U; T4 and T; 2x1x2, P, stairs)."""
-MODEL_FORMAT = "haptics-object-model/2"
+MODEL_FORMAT = "haptics-object-model/3"
 POSES = {"random": " (each trial's object at a random pose)", "same": " (the objects at the origin)"}
 
 
@@ -86,6 +86,7 @@ class IdentifySpec:
             "format": MODEL_FORMAT, "object": self.objects[i], "index": i, "hand": self.hand, "world": self.world,
             "landmarks": self.landmarks, "seed": self.model_seed + i, "learner": as_dict(c.learner),
             "explore_steps": c.explore_steps, "calibration_steps": c.calibration_steps,
+            "calibration_restart": c.calibration_restart,
         }  # fmt: skip
 
 

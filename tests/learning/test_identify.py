@@ -119,3 +119,33 @@ def test_where_every_square_is_a_landmark_the_answered_model_knows_where_the_han
     # each square felt as its own landmark: the hand is placed at three times chance (1/6) or more
     # (36 clones for the box's 72 hand states: some share; 0.8 here)
     assert np.nanmean(trials.place[right]) >= 3 / 6
+
+
+def test_the_calibration_walk_puts_the_hand_down_afresh_as_often_as_trials_do():
+    from learning.identify import calibrate
+
+    w = world("cuboid")
+    starts = []
+    reset = w.reset
+    tries = [0]
+    step = w.step
+
+    def counted_step(*args, **kwargs):
+        tries[0] += 1
+        return step(*args, **kwargs)
+
+    def noted_reset(*args, **kwargs):
+        starts.append(tries[0])
+        return reset(*args, **kwargs)
+
+    w.reset, w.step = noted_reset, counted_step
+    learner = MSOM.build(w.input_size, len(w.action_names), [np.random.default_rng(0)])
+    model = calibrate("cuboid", learner.arrays(), w, 0, IdentifyConfig(learner=MSOM, calibration_steps=1000))
+    # the first start, then one every 300 tries (no dead end on a bare cuboid)
+    assert starts == [0, 300, 600, 900] and model.counts.sum() == pytest.approx(1000)
+    starts.clear()
+    tries[0] = 0
+    calibrate(
+        "cuboid", learner.arrays(), w, 0, IdentifyConfig(learner=MSOM, calibration_steps=1000, calibration_restart=0)
+    )
+    assert starts == [0]

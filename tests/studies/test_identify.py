@@ -78,6 +78,8 @@ def test_identify_on_the_command_line(haptics, tmp_path):
     assert table.code == 0 and "confusion" in table.out and "against a ceiling of 1.000" in table.out
     same = json.loads(haptics(*args, "--json", "--policy", "random").out)["policies"]["random"]
     assert same == result["policies"]["random"]  # the same seeds, the same trials
+    with np.load(tmp_path / "m" / "00-1x1x1.npz") as saved:  # calibrated in walks as long as the trials
+        assert json.loads(bytes(saved["facts"]).decode())["calibration_restart"] == 60
 
 
 def test_a_recording_holds_one_trial_and_its_belief_over_objects(haptics, tmp_path):

@@ -1,20 +1,30 @@
-"""Dead ends: a hand placed where no action is allowed is placed elsewhere, and it is counted.
+"""Dead ends: a hand placed where no action is allowed, or where only its joints can move, is
+placed elsewhere, and it is counted.
 
 A fake world (a ring of locations, every action allowed except at trap placements) shows what
-an exploration does at a dead end; the physical worlds show what they count and refuse."""
+an exploration does at a dead end, and another, where a trapped hand's palm swings back and
+forth, what it does at a trap; the reference rules show that no box is a trap; the physical
+worlds show what they count and refuse."""
+
+import copy
 
 import numpy as np
 import pytest
 
-from haptics.interface import NoActionAllowed, Percept, Surface
+from haptics.interface import SHAPE_ACTIONS, NoActionAllowed, Percept, Surface
+from haptics.objects import parse_object
 from haptics.physics.surface import SurfaceHands
 from haptics.rules import actions as act
-from haptics.worlds import CurvedWorld
+from haptics.worlds import CurvedWorld, reference_world
 from haptics.worlds.physical import PLACE_TRIES, NowhereToRest
-from learning.explore import MAX_PLACEMENTS, ExploreConfig, explore
+from learning import checkpoint as ckpt
+from learning.dead_ends import DeadEnds
+from learning.explore import MAX_PLACEMENTS, ExploreConfig, explore, new_state, run, step
 from learning.learners import MSOMConfig
+from studies.identify import SETS
 
 P = 6  # locations on the ring
+NAMES = act.ARTICULATED.names
 
 
 class RingWorld:
@@ -63,13 +73,19 @@ class RingWorld:
 CONFIG = ExploreConfig(steps=40, window=20, heldout_steps=10, learner=MSOMConfig(side=3))
 
 
-def test_a_hand_at_a_dead_end_is_placed_elsewhere_and_the_run_goes_on():
+def made(kind, traps: dict[int, set[int]]):
+    """A ``make_world`` for ``explore`` of worlds of ``kind`` with ``traps``, and the worlds it made."""
     worlds = []
 
     def make(rngs):
-        worlds.append(RingWorld(len(rngs), {0: {0}}))  # hand 0's first placement is a trap
+        worlds.append(kind(len(rngs), traps))
         return worlds[-1]
 
+    return make, worlds
+
+
+def test_a_hand_at_a_dead_end_is_placed_elsewhere_and_the_run_goes_on():
+    make, worlds = made(RingWorld, {0: {0}})  # hand 0's first placement is a trap
     result = explore(make, [3, 4], CONFIG)
     world = worlds[0]
     # the run's start, then hand 0 alone once it had tried all three actions, then the held-out start
@@ -88,6 +104,111 @@ def test_a_world_that_allows_nothing_anywhere_ends_the_run_with_a_bounded_error(
     everywhere = {0: set(range(10 * MAX_PLACEMENTS))}
     with pytest.raises(NoActionAllowed, match=f"placed {MAX_PLACEMENTS} times"):
         explore(lambda rngs: RingWorld(len(rngs), everywhere), [0], CONFIG)
+
+
+class HangWorld(RingWorld):
+    """A ring world for the palm/finger hand's ten actions: forward and back step round the
+    ring, the palm bends and unbends, everything else is refused. At a trap placement only the
+    palm moves. x(t): the action, the palm's bend, the place."""
+
+    action_names = NAMES
+    input_size = len(NAMES) + 1 + P
+
+    def __init__(self, batch: int, traps: dict[int, set[int]]):
+        super().__init__(batch, traps)
+        self.bent = np.zeros(batch, bool)
+        self.tried: list[set[tuple[bool, int]]] = [set() for _ in range(batch)]
+        """Per hand, the (bent, action) pairs tried since it was last placed."""
+        self.tried_at_reset: list[tuple[int, set]] = []
+
+    def reset(self, start, rngs=None, rows=None):
+        for b in np.flatnonzero(np.ones(self.batch_size, bool) if rows is None else rows):
+            self.tried_at_reset.append((int(b), self.tried[b]))
+            self.tried[b], self.bent[b] = set(), False
+        super().reset(start, rngs, rows)
+
+    def step(self, actions, active=None):
+        active = np.ones(self.batch_size, bool) if active is None else np.asarray(active, bool)
+        allowed = np.zeros(self.batch_size, bool)
+        x = np.zeros((self.batch_size, self.input_size))
+        for b in np.flatnonzero(active):
+            a = int(actions[b])
+            self.tried[b].add((bool(self.bent[b]), a))
+            if (a == act.BEND_PALM and not self.bent[b]) or (a == act.UNBEND_PALM and self.bent[b]):
+                self.bent[b] = not self.bent[b]
+            elif a in (act.FORWARD, act.BACK) and not self.trapped[b]:
+                self.location[b] = (self.location[b] + (1 if a == act.FORWARD else -1)) % P
+            else:
+                continue
+            allowed[b] = True
+            x[b, a] = 1.0
+            x[b, len(NAMES)] = float(self.bent[b])
+            x[b, len(NAMES) + 1 + self.location[b]] = 1.0
+        return Percept(allowed=allowed, x=x)
+
+
+HANG = ExploreConfig(steps=200, window=50, heldout_steps=0, learner=MSOMConfig(side=3))
+
+
+def test_a_hand_only_its_joints_can_move_is_put_elsewhere_once_it_has_tried_everything():
+    make, worlds = made(HangWorld, {0: {0}})  # hand 0's first placement is a trap
+    explore(make, [3, 4], HANG)
+    world = worlds[0]
+    # the run's start, then hand 0 alone, once; the other hand and hand 0's next placement go on
+    assert [r.tolist() for r in world.resets] == [[True, True], [True, False]]
+    hand, tried = world.tried_at_reset[-1]
+    # it was put elsewhere only after trying every action both bent and straight
+    assert hand == 0 and tried == {(bent, a) for bent in (False, True) for a in range(len(NAMES))}
+
+
+def test_an_exploration_resumes_in_the_middle_of_a_trap():
+    world = HangWorld(1, {0: {0}})
+    state = new_state(world, [5], HANG)
+    saves = []
+    while len(world.resets) == 1:  # until the trapped hand is put elsewhere
+        saves.append((copy.deepcopy(ckpt.explore_arrays(state)), copy.deepcopy(world)))  # as written to a file
+        step(state, world)
+    (arrays, facts), saved_world = saves[-1]  # the step before: everything but one pair remembered
+    assert arrays["dead_tried_at"].sum() >= 2 * len(NAMES) - 3
+    run(state, world)
+    fresh = new_state(HangWorld(1, {0: {0}}), [5], HANG)
+    ckpt.restore_explore(fresh, arrays, facts)
+    run(fresh, saved_world)
+    np.testing.assert_array_equal(fresh.online.location, state.online.location)
+    assert [r.tolist() for r in saved_world.resets] == [r.tolist() for r in world.resets]
+
+
+@pytest.mark.parametrize("name", sorted(set(SETS["distinct"]) | set(SETS["similar"])))
+def test_no_box_is_a_trap_by_the_reference_rules(name):
+    """From every state of the rules, the joints alone reach a state where a slide or a turn is
+    allowed, so a walk on a box is never taken for trapped."""
+    world = reference_world(parse_object(name), "articulated", [np.array([], dtype=np.int64)])
+    table = world.automaton()
+    shape = np.array([n in SHAPE_ACTIONS for n in NAMES])
+    for s in range(len(table.next)):
+        seen, todo = {s}, [s]
+        while todo:
+            here = todo.pop()
+            for a in np.flatnonzero(shape):
+                t = int(table.next[here, a])
+                if t >= 0 and t not in seen:
+                    seen.add(t)
+                    todo.append(t)
+        assert (table.next[sorted(seen)][:, ~shape] >= 0).any(), world.surface.names[table.location[s]]
+    # and a walk of a thousand tries is never stopped for one
+    ends = DeadEnds(NAMES, 1, world.input_size)
+    rng = np.random.default_rng(0)
+    world.reset("random", [rng])
+    on = np.ones(1, bool)
+    for _ in range(1000):
+        assert not ends.trapped()[0]
+        if ends.nothing_allowed()[0]:
+            world.reset("random", [rng])
+            ends.placed(on)
+        free = np.flatnonzero(~ends.tried[0])
+        a = np.array([rng.choice(free)])
+        percept = world.step(a)
+        ends.record(a, percept.allowed, percept.x, on)
 
 
 @pytest.mark.mujoco
