@@ -48,6 +48,8 @@ class DeadEnds:
         """``[B]`` how many of the slots are in use."""
         self.at = np.full(batch, -1, dtype=np.int64)
         """``[B]`` the slot the hand is at (-1: it has not felt where it is since it was put down)."""
+        self._trapped = np.zeros(batch, bool)
+        """``[B]`` ``trapped``, kept up to date by ``record``."""
 
     def nothing_allowed(self) -> np.ndarray:
         """``[B]`` whether every action has been tried since the hand last moved."""
@@ -56,12 +58,11 @@ class DeadEnds:
     def trapped(self) -> np.ndarray:
         """``[B]`` whether the hand's joints alone have moved it since its palm last slid or
         turned, and every action was tried at every configuration that took it to."""
-        used = np.arange(SLOTS)[None, :] < self.count[:, None]
-        return (self.count > 0) & (self.tried_at.all(axis=2) | ~used).all(axis=1)
+        return self._trapped.copy()
 
     def stuck(self) -> np.ndarray:
         """``[B]`` whether the hand is at a dead end of either kind."""
-        return self.nothing_allowed() | self.trapped()
+        return self.tried.all(axis=1) | self._trapped
 
     def placed(self, rows: np.ndarray) -> None:
         """The hands in ``rows`` were put down elsewhere: nothing is known of where they are."""
@@ -69,6 +70,7 @@ class DeadEnds:
         self.tried[rows] = False
         self.count[rows] = 0
         self.at[rows] = -1
+        self._trapped[rows] = False
 
     def record(self, action: np.ndarray, allowed: np.ndarray, x: np.ndarray, active: np.ndarray) -> None:
         """The active hands tried ``action``; ``allowed`` ones now feel ``x``."""
@@ -77,27 +79,43 @@ class DeadEnds:
         self.tried_at[here, self.at[here], action[here]] = True
         self.tried[rows, action[rows]] = True
         moved = rows[allowed[rows]]
-        self.tried[moved] = False
-        felt = np.asarray(x) > 0.5
-        for b in moved.tolist():
-            if not self.shape[action[b]]:  # the palm slid or turned: a new start
-                self._start(b, felt[b])
-                continue
-            same = (self.felt[b, : self.count[b]] == felt[b]).all(axis=1)
-            if same.any():
-                self.at[b] = int(np.flatnonzero(same)[0])
-            elif self.count[b] < SLOTS:
-                self.at[b] = self.count[b]
-                self.felt[b, self.at[b]] = felt[b]
-                self.tried_at[b, self.at[b]] = False
-                self.count[b] += 1
-            else:  # more configurations than a trap has: going somewhere
-                self._start(b, felt[b])
+        if moved.size:
+            self.tried[moved] = False
+            felt = np.asarray(x)[moved] > 0.5
+            joints = self.shape[action[moved]]
+            if joints.any():
+                self._bent(moved[joints], felt[joints])
+            fresh = moved[~joints]  # the palm slid or turned: a new start
+            self._fresh(fresh, felt[~joints])
+        self._update(here)
 
-    def _start(self, b: int, felt: np.ndarray) -> None:
-        self.felt[b, 0] = felt
-        self.tried_at[b, 0] = False
-        self.count[b], self.at[b] = 1, 0
+    def _bent(self, bs: np.ndarray, felt: np.ndarray) -> None:
+        """Hands ``bs`` moved their joints only, and now feel ``felt``."""
+        used = np.arange(SLOTS)[None, :] < self.count[bs, None]
+        same = (self.felt[bs] == felt[:, None]).all(axis=2) & used
+        known = same.any(axis=1)
+        self.at[bs[known]] = same[known].argmax(axis=1)  # a configuration felt before: there again
+        new = ~known & (self.count[bs] < SLOTS)  # one more configuration
+        b = bs[new]
+        self.at[b] = self.count[b]
+        self.felt[b, self.at[b]] = felt[new]
+        self.tried_at[b, self.at[b]] = False
+        self.count[b] += 1
+        over = ~known & ~new  # more configurations than a trap has: going somewhere
+        self._fresh(bs[over], felt[over])
+        self._update(bs)
+
+    def _fresh(self, bs: np.ndarray, felt: np.ndarray) -> None:
+        self.felt[bs, 0] = felt
+        self.tried_at[bs, 0] = False
+        self.count[bs], self.at[bs] = 1, 0
+        self._trapped[bs] = False
+
+    def _update(self, bs: np.ndarray) -> None:
+        """Whether hands ``bs``, which remember a configuration or more, are trapped now."""
+        if bs.size:
+            used = np.arange(SLOTS)[None, :] < self.count[bs, None]
+            self._trapped[bs] = (self.count[bs] > 0) & (self.tried_at[bs].all(axis=2) | ~used).all(axis=1)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The state as arrays (``load`` reads them back)."""
@@ -109,3 +127,4 @@ class DeadEnds:
             if np.shape(v) != current.shape:
                 raise ValueError(f"dead ends: {k} of shape {np.shape(v)}, expected {current.shape}")
             current[...] = v
+        self._update(np.arange(len(self.count)))

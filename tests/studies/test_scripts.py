@@ -17,6 +17,7 @@ from studies.reproduce import world_of
     ("name", "args", "needle"),
     [
         ("bench_explore.py", ["--steps", "40", "--batch", "3"], "ratio batched / single"),
+        ("bench_dead_ends.py", ["--steps", "30", "--seeds", "2", "--repeats", "1"], "(the same walks: True)"),
         pytest.param(
             "bench_physics.py",
             ["--actions", "30", "--batch", "1", "3"],

@@ -195,7 +195,10 @@ def test_no_box_is_a_trap_by_the_reference_rules(name):
                     seen.add(t)
                     todo.append(t)
         assert (table.next[sorted(seen)][:, ~shape] >= 0).any(), world.surface.names[table.location[s]]
-    # and a walk of a thousand tries is never stopped for one
+
+
+def test_a_walk_on_a_box_is_never_taken_for_trapped():
+    world = reference_world(parse_object("T"), "articulated", [np.array([], dtype=np.int64)])
     ends = DeadEnds(NAMES, 1, world.input_size)
     rng = np.random.default_rng(0)
     world.reset("random", [rng])
