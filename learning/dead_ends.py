@@ -87,7 +87,7 @@ class DeadEnds:
                 self._bent(moved[joints], felt[joints])
             fresh = moved[~joints]  # the palm slid or turned: a new start
             self._fresh(fresh, felt[~joints])
-        self._update(here)
+        self._update(here[~allowed[here]])  # those that moved were brought up to date above
 
     def _bent(self, bs: np.ndarray, felt: np.ndarray) -> None:
         """Hands ``bs`` moved their joints only, and now feel ``felt``."""

@@ -19,8 +19,9 @@ model of few counts is not confidently wrong.
 
 To identify, each object's learner follows what the hand feels on the unknown object, as if it
 were its own; the belief over objects is Bayes' rule on the outcomes each one predicted, from a
-uniform prior. A trial ends when the belief in one object reaches the threshold, or at the step
-limit; its answer is the most believed object. A **step** is one try, refused or not.
+uniform prior, each try's likelihood raised to the power ``evidence`` (1 by default). A trial
+ends when the belief in one object reaches the threshold, or at the step limit; its answer is
+the most believed object. A **step** is one try, refused or not.
 
 Two policies choose the tries:
 
@@ -47,6 +48,7 @@ from haptics.interface import World
 from learning.dead_ends import DeadEnds
 from learning.explore import ExploreConfig, new_state, run
 from learning.learners import LearnerConfig, SequenceLearner, learner_config
+from learning.learners.base import check_ranges
 from learning.metrics import HitMap, top_h_hit
 
 POLICIES = ("random", "active")
@@ -74,6 +76,9 @@ class IdentifyConfig:
     meet it. The default is ``max_steps``'s."""
     smoothing: float = 2.0
     """beta: the weight, in counts, of a unit's prior (what its action leads to on the object)."""
+    evidence: float = 1.0
+    """tau: the weight of one try's evidence in the belief (1: Bayes' rule as if tries were
+    independent; below 1 for tries that tell the same thing again)."""
     threshold: float = 0.9999
     """A trial ends once the belief in one object reaches this."""
     max_steps: int = 300
@@ -90,14 +95,13 @@ class IdentifyConfig:
             "calibration_steps": self.calibration_steps >= 1,
             "calibration_restart": self.calibration_restart >= 0,
             "smoothing": self.smoothing > 0,
+            "evidence": 0 < self.evidence <= 1,
             "threshold": 0 < self.threshold <= 1,
             "max_steps": self.max_steps >= 1,
             "policy": self.policy in POLICIES,
             "active_random": 0 <= self.active_random <= 1,
         }
-        wrong = [f"{k}={getattr(self, k)!r}" for k, ok in bad.items() if not ok]
-        if wrong:
-            raise BadIdentify(f"IdentifyConfig: out of range: {', '.join(wrong)} (policies are {', '.join(POLICIES)})")
+        check_ranges(self, bad, BadIdentify, f" (policies are {', '.join(POLICIES)})")
 
 
 def outcome_key(allowed: bool, x: np.ndarray) -> bytes:
@@ -308,7 +312,7 @@ class Identifier:
         keys = [self.vocabulary.get(outcome_key(bool(allowed[b]), x[b]), self.other) for b in rows]
         for i, (p, t) in enumerate(zip(self.patterns, self.tables, strict=True)):
             q = np.einsum("bu,buv->bv", p[rows], t[:, action[rows], :].transpose(1, 0, 2))
-            self.log_belief[rows, i] += np.log(q[np.arange(len(rows)), keys])
+            self.log_belief[rows, i] += self.config.evidence * np.log(q[np.arange(len(rows)), keys])
         moved = active & allowed
         refused = active & ~allowed
         for i, lr in enumerate(self.learners):

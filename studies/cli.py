@@ -540,6 +540,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         calibration_steps=args.calibration_steps,
         calibration_restart=args.max_steps,  # the calibration walk starts afresh as often as trials do
         threshold=args.threshold,
+        evidence=args.evidence,
         max_steps=args.max_steps,
     )
     spec = IdentifySpec(
@@ -552,6 +553,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         config,
         args.trial_world,
         args.pose,
+        args.trial_seed,
     )
     for path, what in ((args.out, "result (--out)"), (args.figure, "figure (--figure)")):
         if path is not None:
@@ -743,6 +745,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     idf.add_argument("--landmarks", type=_non_negative, default=4, help="tactile landmarks per object (default 4)")
     idf.add_argument("--trials", type=_positive, default=30, help="trials per object (default 30)")
+    idf.add_argument("--trial-seed", type=int, default=0, help="first trial seed (default 0: seeds 0 .. trials - 1)")
     idf.add_argument("--policy", default="both", choices=("random", "active", "both"), help="default both")
     idf.add_argument("--learner", default="clone", choices=LEARNERS, help="the objects' models (default clone)")
     idf.add_argument("--explore-steps", type=_positive, default=3_000, help="steps exploring each object (3000)")
@@ -750,6 +753,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--calibration-steps", type=_positive, default=50_000, help="tries counting outcomes per object (50000)"
     )
     idf.add_argument("--threshold", type=float, default=0.9999, help="belief at which a trial decides (0.9999)")
+    idf.add_argument(
+        "--evidence", type=float, default=1.0, help="weight of one try's evidence in the belief, in (0, 1] (1: Bayes)"
+    )
     idf.add_argument(
         "--max-steps",
         type=_positive,

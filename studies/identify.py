@@ -54,7 +54,7 @@ class IdentifySpec:
     world: str = "table"
     landmarks: int = 4
     trials: int = 30
-    """Trials per object (trial seeds 0 .. trials - 1)."""
+    """Trials per object (trial seeds ``trial_seed`` on)."""
     model_seed: int = 0
     config: IdentifyConfig = dataclasses.field(default_factory=IdentifyConfig)
     trial_world: str | None = None
@@ -63,6 +63,9 @@ class IdentifySpec:
     pose: str = "random"
     """On the MuJoCo world: ``random`` (each trial's own, drawn from ``[trial seed, object, 1]``)
     or ``same`` (the object at the origin)."""
+    trial_seed: int = 0
+    """The first trial seed: the trials are seeds ``trial_seed .. trial_seed + trials - 1`` (seeds
+    kept apart from the reported ones for choosing settings)."""
 
     def __post_init__(self) -> None:
         if len(self.objects) < 2:
@@ -71,6 +74,8 @@ class IdentifySpec:
             raise BadIdentify(f"an object is named twice in the set: {list(self.objects)}")
         if self.trials < 1:
             raise BadIdentify(f"trials must be at least 1, got {self.trials}")
+        if self.trial_seed < 0:
+            raise BadIdentify(f"trial_seed must be at least 0, got {self.trial_seed}")
         if self.pose not in ("random", "same"):
             raise BadIdentify(f"pose must be 'random' or 'same', got {self.pose!r}")
 
@@ -173,13 +178,14 @@ def run_trials(
     out = []
     for i, factory in enumerate(factories(spec, spec.trial_world)):
         landmarks = landmarks_of(spec, factory, i)
-        rngs = [np.random.default_rng([seed, i]) for seed in range(spec.trials)]
+        seeds = range(spec.trial_seed, spec.trial_seed + spec.trials)
+        rngs = [np.random.default_rng([seed, i]) for seed in seeds]
         if spec.posed:  # one world per trial, each at its own pose
             parts = []
-            for seed, rng in enumerate(rngs):
+            for k, (seed, rng) in enumerate(zip(seeds, rngs, strict=True)):
                 pose = Placement.random(np.random.default_rng([seed, i, 1]))
                 world = factory.with_placement(pose).build([landmarks])
-                watched = _watch(recorder if i == recorded and seed == 0 else None, world, spec)
+                watched = _watch(recorder if i == recorded and k == 0 else None, world, spec)
                 parts.append(identify(world, Identifier(models, spec.config, world), [rng], watched))
                 if progress is not None:
                     progress(1)
@@ -312,9 +318,11 @@ def summarise(spec: IdentifySpec, trials: Sequence[Trials], ceiling_of: dict | N
         "pose": spec.pose if spec.trial_world == "mujoco" else None,
         "landmarks": spec.landmarks,
         "trials_per_object": spec.trials,
+        "trial_seeds": [spec.trial_seed, spec.trial_seed + spec.trials - 1],
         "policy": spec.config.policy,
         "learner": as_dict(spec.config.learner),
         "threshold": spec.config.threshold,
+        "evidence": spec.config.evidence,
         "max_steps": spec.config.max_steps,
         "accuracy": correct / total,
         "accuracy_ci95": [float(lo[0]), float(hi[0])],

@@ -72,9 +72,10 @@ class LearnerConfig(Protocol):
         ...
 
 
-def check_ranges(config, checks: dict[str, bool]) -> None:
-    """Raise ``ValueError`` naming every field of ``config`` whose check failed, with its value."""
+def check_ranges(config, checks: dict[str, bool], error: type[Exception] = ValueError, hint: str = "") -> None:
+    """Raise ``error`` naming every field of ``config`` whose check failed, with its value (and
+    ``hint`` after them)."""
     bad = [name for name, ok in checks.items() if not ok]
     if bad:
-        values = ", ".join(f"{b}={getattr(config, b)}" for b in bad)
-        raise ValueError(f"{type(config).__name__}: out of range: {values}")
+        values = ", ".join(f"{b}={getattr(config, b)!r}" for b in bad)
+        raise error(f"{type(config).__name__}: out of range: {values}{hint}")

@@ -65,6 +65,30 @@ def test_the_belief_is_bayes_rule_on_the_backed_off_counts():
     assert ident.information()[0, 3] == pytest.approx(mi)
 
 
+def test_evidence_weighs_each_try():
+    """Hand-computed: with evidence tau the log-belief moves by tau log q per try, q as with tau 1."""
+    w = world()
+    A = len(w.action_names)
+    felt = outcome_key(True, np.eye(w.input_size)[0])
+    counts_a = np.zeros((4, A, 2))
+    counts_a[:, 3] = [6.0, 2.0]
+    counts_b = np.zeros((4, A, 1))
+    counts_b[:, 3, 0] = 1.0
+    models = [model("a", counts_a, [REFUSED, felt], w), model("b", counts_b, [felt], w)]
+    plain = Identifier(models, IdentifyConfig(learner=MSOM), w)
+    tempered = Identifier(models, IdentifyConfig(learner=MSOM, evidence=0.5), w)
+    np.testing.assert_allclose(tempered.predictions(), plain.predictions())
+    q = plain.predictions()[:, 0, 3, plain.vocabulary[REFUSED]]
+    for _ in range(3):  # three refused tries of action 3 (refused tries leave the patterns alone)
+        for ident in (plain, tempered):
+            ident.update(np.array([3]), np.array([False]), np.zeros((1, w.input_size)), np.array([True]))
+    np.testing.assert_allclose(plain.belief[0], q**3 / (q**3).sum())
+    np.testing.assert_allclose(tempered.belief[0], q**1.5 / (q**1.5).sum())
+    for bad in (0.0, 1.5):
+        with pytest.raises(BadIdentify, match="evidence"):
+            IdentifyConfig(evidence=bad)
+
+
 def test_models_of_another_hand_or_size_are_refused():
     w = world()
     ident_config = IdentifyConfig(learner=MSOM)

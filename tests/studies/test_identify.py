@@ -78,6 +78,12 @@ def test_identify_on_the_command_line(haptics, tmp_path):
     assert table.code == 0 and "confusion" in table.out and "against a ceiling of 1.000" in table.out
     same = json.loads(haptics(*args, "--json", "--policy", "random").out)["policies"]["random"]
     assert same == result["policies"]["random"]  # the same seeds, the same trials
+    # a share of each try's evidence: the same walks (random policy), each belief less peaked, so
+    # no trial decides sooner
+    tempered = json.loads(haptics(*args, "--json", "--policy", "random", "--evidence", "0.5").out)["policies"]
+    assert tempered["random"]["evidence"] == 0.5 and same["evidence"] == 1.0
+    assert tempered["random"]["median_steps"] >= same["median_steps"]
+    assert tempered["random"]["steps_ci"][0] >= same["steps_ci"][0]
     with np.load(tmp_path / "m" / "00-1x1x1.npz") as saved:  # calibrated in walks as long as the trials
         assert json.loads(bytes(saved["facts"]).decode())["calibration_restart"] == 60
 
@@ -138,3 +144,25 @@ def test_trials_on_the_live_physics_stand_each_object_at_a_pose_of_its_own(monke
         np.testing.assert_allclose(tr.belief.sum(axis=2), 1.0)
         assert np.isnan(tr.place[tr.answer != i]).all()
     assert summarise(s, trials, None)["accuracy"] >= 0  # the summary reads the posed trials' places
+    later = run_trials(dataclasses.replace(s, trials=1, trial_seed=1), models)  # seed 1 alone: its pose, its trial
+    assert poses[4:] == [poses[1], poses[3]]
+    for tr, alone in zip(trials, later, strict=True):
+        np.testing.assert_array_equal(alone.belief[0], tr.belief[1])
+
+
+def test_trials_from_a_later_seed_are_those_seeds_trials():
+    import dataclasses
+
+    from studies.identify import run_trials
+
+    s = spec(["1x1x1", "2x1x1"], learner=learner_config("msom", side=2), explore_steps=30, calibration_steps=100)
+    s = dataclasses.replace(s, trials=4, config=dataclasses.replace(s.config, max_steps=20, threshold=1.0))
+    models = learn_models(s)
+    every = run_trials(s, models)
+    later = run_trials(dataclasses.replace(s, trials=2, trial_seed=2), models)
+    for tr, part in zip(every, later, strict=True):
+        np.testing.assert_array_equal(part.belief, tr.belief[2:])
+        np.testing.assert_array_equal(part.decided, tr.decided[2:])
+    assert summarise(dataclasses.replace(s, trials=2, trial_seed=2), later, None)["trial_seeds"] == [2, 3]
+    with pytest.raises(BadIdentify, match="trial_seed"):
+        dataclasses.replace(s, trial_seed=-1)
