@@ -745,7 +745,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     idf.add_argument("--landmarks", type=_non_negative, default=4, help="tactile landmarks per object (default 4)")
     idf.add_argument("--trials", type=_positive, default=30, help="trials per object (default 30)")
-    idf.add_argument("--trial-seed", type=int, default=0, help="first trial seed (default 0: seeds 0 .. trials - 1)")
+    idf.add_argument(
+        "--trial-seed", type=_non_negative, default=0, help="first trial seed (default 0: seeds 0 .. trials - 1)"
+    )
     idf.add_argument("--policy", default="both", choices=("random", "active", "both"), help="default both")
     idf.add_argument("--learner", default="clone", choices=LEARNERS, help="the objects' models (default clone)")
     idf.add_argument("--explore-steps", type=_positive, default=3_000, help="steps exploring each object (3000)")

@@ -34,16 +34,22 @@ def model(name, counts, outcomes, w):
     return ObjectModel(name, learner.arrays(), outcomes, np.asarray(counts, dtype=np.float64))
 
 
-def test_the_belief_is_bayes_rule_on_the_backed_off_counts():
-    w = world()
+def two_models(w):
+    """Object a: action 3 refused 6 times in 8 per unit, else felt x; object b: only ever felt x."""
     A = len(w.action_names)
     felt = outcome_key(True, np.eye(w.input_size)[0])
     counts_a = np.zeros((4, A, 2))
-    counts_a[:, 3] = [6.0, 2.0]  # action 3: refused 6 times in 8, per unit
+    counts_a[:, 3] = [6.0, 2.0]
     counts_b = np.zeros((4, A, 1))
-    counts_b[:, 3, 0] = 1.0  # the other object: only ever felt x
+    counts_b[:, 3, 0] = 1.0
+    return [model("a", counts_a, [REFUSED, felt], w), model("b", counts_b, [felt], w)], felt
+
+
+def test_the_belief_is_bayes_rule_on_the_backed_off_counts():
+    w = world()
+    models, felt = two_models(w)
     config = IdentifyConfig(learner=MSOM, smoothing=2.0)
-    ident = Identifier([model("a", counts_a, [REFUSED, felt], w), model("b", counts_b, [felt], w)], config, w)
+    ident = Identifier(models, config, w)
     V = 3  # refused, felt, and any other
     # object a: unit prior (C[a] + 1/V) / (N[a] + 1) over 4 units' counts 24 and 8
     prior_a = (np.array([24.0, 8.0, 0.0]) + 1 / V) / (32 + 1)
@@ -68,13 +74,7 @@ def test_the_belief_is_bayes_rule_on_the_backed_off_counts():
 def test_evidence_weighs_each_try():
     """Hand-computed: with evidence tau the log-belief moves by tau log q per try, q as with tau 1."""
     w = world()
-    A = len(w.action_names)
-    felt = outcome_key(True, np.eye(w.input_size)[0])
-    counts_a = np.zeros((4, A, 2))
-    counts_a[:, 3] = [6.0, 2.0]
-    counts_b = np.zeros((4, A, 1))
-    counts_b[:, 3, 0] = 1.0
-    models = [model("a", counts_a, [REFUSED, felt], w), model("b", counts_b, [felt], w)]
+    models, _ = two_models(w)
     plain = Identifier(models, IdentifyConfig(learner=MSOM), w)
     tempered = Identifier(models, IdentifyConfig(learner=MSOM, evidence=0.5), w)
     np.testing.assert_allclose(tempered.predictions(), plain.predictions())

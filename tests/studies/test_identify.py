@@ -1,5 +1,6 @@
 """The identification study: what can be told apart in principle, and ``haptics identify``."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 
 from learning.identify import BadIdentify, IdentifyConfig
 from learning.learners import learner_config
-from studies.identify import IdentifySpec, ceiling, learn_models, summarise, wilson
+from studies.identify import IdentifySpec, ceiling, learn_models, run_trials, summarise, wilson
 
 
 def spec(objects, landmarks=0, hand="articulated", **config):
@@ -120,10 +121,7 @@ def test_identify_refuses_what_it_cannot_do(haptics, tmp_path):
 
 @pytest.mark.mujoco
 def test_trials_on_the_live_physics_stand_each_object_at_a_pose_of_its_own(monkeypatch):
-    import dataclasses
-
     from haptics.worlds.factory import WorldFactory
-    from studies.identify import run_trials
 
     s = spec(["1x1x1", "2x1x1"], learner=learner_config("msom", side=2), explore_steps=30, calibration_steps=100)
     s = dataclasses.replace(s, trial_world="mujoco", config=dataclasses.replace(s.config, max_steps=4))
@@ -151,10 +149,6 @@ def test_trials_on_the_live_physics_stand_each_object_at_a_pose_of_its_own(monke
 
 
 def test_trials_from_a_later_seed_are_those_seeds_trials():
-    import dataclasses
-
-    from studies.identify import run_trials
-
     s = spec(["1x1x1", "2x1x1"], learner=learner_config("msom", side=2), explore_steps=30, calibration_steps=100)
     s = dataclasses.replace(s, trials=4, config=dataclasses.replace(s.config, max_steps=20, threshold=1.0))
     models = learn_models(s)
