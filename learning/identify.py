@@ -19,7 +19,11 @@ model of few counts is not confidently wrong.
 
 To identify, each object's learner follows what the hand feels on the unknown object, as if it
 were its own; the belief over objects is Bayes' rule on the outcomes each one predicted, from a
-uniform prior, each try's likelihood raised to the power ``evidence`` (1 by default). A trial
+uniform prior, each try's likelihood raised to the power ``evidence`` (1 by default). With
+``localisation`` lambda below 1, a try's log-likelihood under a model is lambda log P_m(o |
+pattern, a) + (1 - lambda) log P_m(o | a): where the learner has the hand weighed against what
+the action leads to anywhere on the object (a learner that can follow any walk fits the wrong
+object's walks too; docs/identify.md). A trial
 ends when the belief in one object reaches the threshold, or at the step limit; its answer is
 the most believed object. A **step** is one try, refused or not.
 
@@ -79,6 +83,10 @@ class IdentifyConfig:
     evidence: float = 1.0
     """tau: the weight of one try's evidence in the belief (1: Bayes' rule as if tries were
     independent; below 1 for tries that tell the same thing again)."""
+    localisation: float = 1.0
+    """lambda: the share, in each try's log-likelihood, of the model's prediction where its
+    learner has the hand, against what the action leads to anywhere on the object (1: the
+    learner's alone; 0: the object's outcome frequencies alone, no learner)."""
     threshold: float = 0.9999
     """A trial ends once the belief in one object reaches this."""
     max_steps: int = 300
@@ -96,12 +104,14 @@ class IdentifyConfig:
             "calibration_restart": self.calibration_restart >= 0,
             "smoothing": self.smoothing > 0,
             "evidence": 0 < self.evidence <= 1,
+            "localisation": 0 <= self.localisation <= 1,
             "threshold": 0 < self.threshold <= 1,
             "max_steps": self.max_steps >= 1,
             "policy": self.policy in POLICIES,
             "active_random": 0 <= self.active_random <= 1,
         }
-        check_ranges(self, bad, BadIdentify, f" (policies are {', '.join(POLICIES)})")
+        hint = "" if bad["policy"] else f" (policies are {', '.join(POLICIES)})"
+        check_ranges(self, bad, BadIdentify, hint)
 
 
 def outcome_key(allowed: bool, x: np.ndarray) -> bytes:
@@ -244,7 +254,7 @@ class Identifier:
         self.vocabulary = vocabulary
         self.other = len(vocabulary)
         V = len(vocabulary) + 1
-        self.tables, self.learners, self.places = [], [], []
+        self.tables, self.marginals, self.learners, self.places = [], [], [], []
         for m in models:
             units, actions, _ = m.counts.shape
             if actions != len(world.action_names):
@@ -255,6 +265,7 @@ class Identifier:
             marginal = (total + 1.0 / V) / (total.sum(axis=1, keepdims=True) + 1.0)
             beta = config.smoothing
             self.tables.append((full + beta * marginal) / (full.sum(axis=2, keepdims=True) + beta))
+            self.marginals.append(marginal)
             learner = frozen_copies(config.learner, m.learner_arrays, world, self.batch)
             if learner.pattern_size != units:
                 raise BadIdentify(f"the model of {m.name!r} has {units} units, its learner {learner.pattern_size}")
@@ -294,8 +305,16 @@ class Identifier:
         return p / p.sum(axis=1, keepdims=True)
 
     def predictions(self) -> np.ndarray:
-        """``[objects, B, actions, V]`` each model's outcome distribution for every action."""
-        return np.stack([np.einsum("bu,uav->bav", p, t) for p, t in zip(self.patterns, self.tables, strict=True)])
+        """``[objects, B, actions, V]`` each model's outcome distribution for every action: its
+        learner's prediction, pooled with the object's outcome frequencies as ``localisation``
+        weighs them (a logarithmic pool, normalised)."""
+        q = np.stack([np.einsum("bu,uav->bav", p, t) for p, t in zip(self.patterns, self.tables, strict=True)])
+        lam = self.config.localisation
+        if lam == 1:
+            return q
+        log_pool = lam * np.log(q) + (1 - lam) * np.log(np.stack(self.marginals))[:, None]
+        pool = np.exp(log_pool - log_pool.max(axis=-1, keepdims=True))
+        return pool / pool.sum(axis=-1, keepdims=True)
 
     def information(self) -> np.ndarray:
         """``[B, actions]`` the mutual information (nats) of object and outcome for each action."""
@@ -310,9 +329,13 @@ class Identifier:
         """Bayes' rule on the active trials' outcomes, then the learners step on what moved."""
         rows = np.flatnonzero(active)
         keys = [self.vocabulary.get(outcome_key(bool(allowed[b]), x[b]), self.other) for b in rows]
+        lam, tau = self.config.localisation, self.config.evidence
         for i, (p, t) in enumerate(zip(self.patterns, self.tables, strict=True)):
             q = np.einsum("bu,buv->bv", p[rows], t[:, action[rows], :].transpose(1, 0, 2))
-            self.log_belief[rows, i] += self.config.evidence * np.log(q[np.arange(len(rows)), keys])
+            log_q = np.log(q[np.arange(len(rows)), keys])
+            if lam < 1:
+                log_q = lam * log_q + (1 - lam) * np.log(self.marginals[i][action[rows], keys])
+            self.log_belief[rows, i] += tau * log_q
         moved = active & allowed
         refused = active & ~allowed
         for i, lr in enumerate(self.learners):

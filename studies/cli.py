@@ -541,6 +541,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         calibration_restart=args.max_steps,  # the calibration walk starts afresh as often as trials do
         threshold=args.threshold,
         evidence=args.evidence,
+        localisation=args.localisation,
         max_steps=args.max_steps,
     )
     spec = IdentifySpec(
@@ -757,6 +758,12 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument("--threshold", type=float, default=0.9999, help="belief at which a trial decides (0.9999)")
     idf.add_argument(
         "--evidence", type=float, default=1.0, help="weight of one try's evidence in the belief, in (0, 1] (1: Bayes)"
+    )
+    idf.add_argument(
+        "--localisation",
+        type=float,
+        default=1.0,
+        help="share of the learner's prediction against the object's outcome frequencies, in [0, 1] (1)",
     )
     idf.add_argument(
         "--max-steps",

@@ -323,6 +323,7 @@ def summarise(spec: IdentifySpec, trials: Sequence[Trials], ceiling_of: dict | N
         "learner": as_dict(spec.config.learner),
         "threshold": spec.config.threshold,
         "evidence": spec.config.evidence,
+        "localisation": spec.config.localisation,
         "max_steps": spec.config.max_steps,
         "accuracy": correct / total,
         "accuracy_ci95": [float(lo[0]), float(hi[0])],

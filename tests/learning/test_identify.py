@@ -89,6 +89,27 @@ def test_evidence_weighs_each_try():
             IdentifyConfig(evidence=bad)
 
 
+def test_localisation_weighs_the_learners_prediction_against_the_objects_frequencies():
+    """Hand-computed: with localisation lambda, a try's log-likelihood under each model is lambda
+    log P(o | pattern, a) + (1 - lambda) log P(o | a), P(o | a) the object's outcome frequencies
+    (the prior of the Bayes test above); the active policy's predictions are their normalised pool."""
+    w = world()
+    models, felt = two_models(w)
+    V = 3
+    frequencies = np.array([(np.array([24.0, 8.0, 0.0]) + 1 / V) / 33, (np.array([0.0, 4.0, 0.0]) + 1 / V) / 5])
+    learner = Identifier(models, IdentifyConfig(learner=MSOM), w).predictions()[:, 0, 3]
+    for lam in (0.0, 0.5):
+        ident = Identifier(models, IdentifyConfig(learner=MSOM, localisation=lam), w)
+        order = [ident.vocabulary[REFUSED], ident.vocabulary[felt], 2]
+        pool = learner[:, order] ** lam * frequencies ** (1 - lam)
+        np.testing.assert_allclose(ident.predictions()[:, 0, 3][:, order], pool / pool.sum(axis=1, keepdims=True))
+        ident.update(np.array([3]), np.array([False]), np.zeros((1, w.input_size)), np.array([True]))
+        np.testing.assert_allclose(ident.belief[0], pool[:, 0] / pool[:, 0].sum())
+    for bad in (-0.1, 1.5):
+        with pytest.raises(BadIdentify, match="localisation"):
+            IdentifyConfig(localisation=bad)
+
+
 def test_models_of_another_hand_or_size_are_refused():
     w = world()
     ident_config = IdentifyConfig(learner=MSOM)

@@ -83,6 +83,7 @@ def test_identify_on_the_command_line(haptics, tmp_path):
     # no trial decides sooner
     tempered = json.loads(haptics(*args, "--json", "--policy", "random", "--evidence", "0.5").out)["policies"]
     assert tempered["random"]["evidence"] == 0.5 and same["evidence"] == 1.0
+    assert tempered["random"]["localisation"] == same["localisation"] == 1.0
     assert tempered["random"]["median_steps"] >= same["median_steps"]
     assert tempered["random"]["steps_ci"][0] >= same["steps_ci"][0]
     with np.load(tmp_path / "m" / "00-1x1x1.npz") as saved:  # calibrated in walks as long as the trials
@@ -117,6 +118,8 @@ def test_identify_refuses_what_it_cannot_do(haptics, tmp_path):
     assert one.code == 2 and "two objects or more" in one.err
     many = haptics("identify", "--objects", "1x1x1", "cube", "--landmarks", "7", "--world", "reference", "--quiet")
     assert many.code == 2 and "7 landmarks are more than the 6 locations" in many.err
+    share = haptics("identify", "--localisation", "1.5", "--world", "reference", "--quiet")
+    assert share.code == 2 and "localisation=1.5" in share.err and "policies are" not in share.err
 
 
 @pytest.mark.mujoco
