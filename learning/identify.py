@@ -20,12 +20,14 @@ model of few counts is not confidently wrong.
 To identify, each object's learner follows what the hand feels on the unknown object, as if it
 were its own; the belief over objects is Bayes' rule on the outcomes each one predicted, from a
 uniform prior, each try's likelihood raised to the power ``evidence`` (1 by default). With
-``localisation`` lambda below 1, a try's log-likelihood under a model is lambda log P_m(o |
-pattern, a) + (1 - lambda) log P_m(o | a): where the learner has the hand weighed against what
-the action leads to anywhere on the object (a learner that can follow any walk fits the wrong
-object's walks too; docs/identify.md). A trial
-ends when the belief in one object reaches the threshold, or at the step limit; its answer is
-the most believed object. A **step** is one try, refused or not.
+``localisation`` lambda below 1, a try's log-likelihood under a model is
+
+    lambda log P_m(o | pattern, a) + (1 - lambda) log P_m(o | a):
+
+where the learner has the hand, weighed against what the action leads to anywhere on the object
+(a learner that can follow any walk fits the wrong object's walks too; docs/identify.md). A
+trial ends when the belief in one object reaches the threshold, or at the step limit; its
+answer is the most believed object. A **step** is one try, refused or not.
 
 Two policies choose the tries:
 
