@@ -256,7 +256,7 @@ class Identifier:
         self.vocabulary = vocabulary
         self.other = len(vocabulary)
         V = len(vocabulary) + 1
-        self.tables, self.marginals, self.learners, self.places = [], [], [], []
+        self.tables, marginals, self.learners, self.places = [], [], [], []
         for m in models:
             units, actions, _ = m.counts.shape
             if actions != len(world.action_names):
@@ -267,12 +267,14 @@ class Identifier:
             marginal = (total + 1.0 / V) / (total.sum(axis=1, keepdims=True) + 1.0)
             beta = config.smoothing
             self.tables.append((full + beta * marginal) / (full.sum(axis=2, keepdims=True) + beta))
-            self.marginals.append(marginal)
+            marginals.append(marginal)
             learner = frozen_copies(config.learner, m.learner_arrays, world, self.batch)
             if learner.pattern_size != units:
                 raise BadIdentify(f"the model of {m.name!r} has {units} units, its learner {learner.pattern_size}")
             self.learners.append(learner)
             self.places.append(None if m.hit_map is None else _location_given_unit(m.hit_map))
+        self.log_frequencies = np.log(np.stack(marginals))
+        """``[objects, actions, V]`` log P_m(o | a): what each action leads to anywhere on each object."""
         self.log_belief = np.zeros((self.batch, len(self.names)))
         """``[B, objects]`` the log-belief, up to a constant per trial."""
         self.patterns = [lr.initial_pattern() for lr in self.learners]
@@ -314,7 +316,7 @@ class Identifier:
         lam = self.config.localisation
         if lam == 1:
             return q
-        log_pool = lam * np.log(q) + (1 - lam) * np.log(np.stack(self.marginals))[:, None]
+        log_pool = lam * np.log(q) + (1 - lam) * self.log_frequencies[:, None]
         pool = np.exp(log_pool - log_pool.max(axis=-1, keepdims=True))
         return pool / pool.sum(axis=-1, keepdims=True)
 
@@ -336,7 +338,7 @@ class Identifier:
             q = np.einsum("bu,buv->bv", p[rows], t[:, action[rows], :].transpose(1, 0, 2))
             log_q = np.log(q[np.arange(len(rows)), keys])
             if lam < 1:
-                log_q = lam * log_q + (1 - lam) * np.log(self.marginals[i][action[rows], keys])
+                log_q = lam * log_q + (1 - lam) * self.log_frequencies[i, action[rows], keys]
             self.log_belief[rows, i] += tau * log_q
         moved = active & allowed
         refused = active & ~allowed
