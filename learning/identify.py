@@ -19,8 +19,8 @@ model of few counts is not confidently wrong.
 
 To identify, each object's learner follows what the hand feels on the unknown object, as if it
 were its own; the belief over objects is Bayes' rule on the outcomes each one predicted, from a
-uniform prior, each try's likelihood raised to the power ``evidence`` (1 by default). With
-``localisation`` lambda below 1, a try's log-likelihood under a model is
+uniform prior, each try's likelihood raised to the power ``evidence`` (0.5 by default). With
+``localisation`` lambda below 1 (0.5 by default), a try's log-likelihood under a model is
 
     lambda log P_m(o | pattern, a) + (1 - lambda) log P_m(o | a):
 
@@ -82,10 +82,10 @@ class IdentifyConfig:
     meet it. The default is ``max_steps``'s."""
     smoothing: float = 2.0
     """beta: the weight, in counts, of a unit's prior (what its action leads to on the object)."""
-    evidence: float = 1.0
+    evidence: float = 0.5
     """tau: the weight of one try's evidence in the belief (1: Bayes' rule as if tries were
     independent; below 1 for tries that tell the same thing again)."""
-    localisation: float = 1.0
+    localisation: float = 0.5
     """lambda: the share, in each try's log-likelihood, of the model's prediction where its
     learner has the hand, against what the action leads to anywhere on the object (1: the
     learner's alone; 0: the object's outcome frequencies alone, no learner)."""
@@ -93,6 +93,11 @@ class IdentifyConfig:
     """A trial ends once the belief in one object reaches this."""
     max_steps: int = 300
     """A trial ends after this many tries at the latest."""
+    lift_every: int = 50
+    """Tries after which a trial's hand is lifted and put down elsewhere, where the world puts it
+    (0: only at dead ends). Where it lands it does not know: its learners forget their way, the
+    belief stays. A walk from one start feels one region of the object, and one region of an
+    object can feel like another object (docs/identify.md)."""
     policy: str = "random"
     """``random`` or ``active`` (``POLICIES``)."""
     active_random: float = 0.5
@@ -109,6 +114,7 @@ class IdentifyConfig:
             "localisation": 0 <= self.localisation <= 1,
             "threshold": 0 < self.threshold <= 1,
             "max_steps": self.max_steps >= 1,
+            "lift_every": self.lift_every >= 0,
             "policy": self.policy in POLICIES,
             "active_random": 0 <= self.active_random <= 1,
         }
@@ -369,6 +375,8 @@ class Trials:
     """``[B]`` the tries each trial took to decide (``max_steps`` when it never did)."""
     answer: np.ndarray
     """``[B]`` the object each trial answered (the most believed at its end)."""
+    placements: np.ndarray | None = None
+    """``[B]`` the times each trial's hand was put down again after its start (dead ends, lifts)."""
     place: np.ndarray | None = None
     """``[B]`` for an observer: whether the answered object's model had the hand where it was at
     the trial's end (P_max's hit, ties in expectation; NaN where that model has no hit map or
@@ -388,13 +396,16 @@ def identify(
     belief[:, 0] = identifier.belief
     running = np.ones(B, bool)
     decided = np.full(B, config.max_steps)
+    placements = np.zeros(B, dtype=np.int64)
     ends = DeadEnds(world.action_names, B, world.input_size)
+    lift = config.lift_every
     for t in range(config.max_steps):
-        stuck = running & ends.stuck()
-        if stuck.any():
-            world.reset("random", rngs, rows=stuck)
-            identifier.lost(stuck)
-            ends.placed(stuck)
+        again = running.copy() if lift and t and t % lift == 0 else running & ends.stuck()
+        if again.any():
+            world.reset("random", rngs, rows=again)
+            identifier.lost(again)
+            ends.placed(again)
+            placements[again] += 1
         score = identifier.information() if config.policy == "active" else None
         action = np.zeros(B, dtype=np.int64)
         for b in np.flatnonzero(running):
@@ -407,7 +418,8 @@ def identify(
         if observer is not None and running[observer.hand]:
             b = observer.hand
             what = "moved" if percept.allowed[b] else "refused"
-            observer.identify_step(t, now[b], f"{world.action_names[action[b]]}: {what}")
+            placed = "put down elsewhere, then " if again[b] else ""
+            observer.identify_step(t, now[b], f"{placed}{world.action_names[action[b]]}: {what}")
         belief[running, t + 1] = now[running]
         belief[~running, t + 1] = belief[~running, t]
         done = running & (now.max(axis=1) >= config.threshold)
@@ -417,7 +429,8 @@ def identify(
             belief[:, t + 2 :] = belief[:, t + 1 : t + 2]
             break
     answer = belief[:, -1].argmax(axis=1)
-    return Trials(belief=belief, decided=decided, answer=answer, place=_places(world, identifier, answer))
+    place = _places(world, identifier, answer)
+    return Trials(belief=belief, decided=decided, answer=answer, placements=placements, place=place)
 
 
 def _places(world: World, identifier: Identifier, answer: np.ndarray) -> np.ndarray | None:

@@ -543,6 +543,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         evidence=args.evidence,
         localisation=args.localisation,
         max_steps=args.max_steps,
+        lift_every=args.lift_every,
     )
     spec = IdentifySpec(
         objects,
@@ -757,19 +758,29 @@ def build_parser() -> argparse.ArgumentParser:
     )
     idf.add_argument("--threshold", type=float, default=0.9999, help="belief at which a trial decides (0.9999)")
     idf.add_argument(
-        "--evidence", type=float, default=1.0, help="weight of one try's evidence in the belief, in (0, 1] (1: Bayes)"
+        "--evidence",
+        type=float,
+        default=0.5,
+        help="weight of one try's evidence in the belief, in (0, 1] (0.5; 1: Bayes)",
     )
     idf.add_argument(
         "--localisation",
         type=float,
-        default=1.0,
-        help="share of the learner's prediction against the object's outcome frequencies, in [0, 1] (1)",
+        default=0.5,
+        help="share of the learner's prediction against the object's outcome frequencies, in [0, 1] (0.5)",
     )
     idf.add_argument(
         "--max-steps",
         type=_positive,
         default=300,
         help="tries at most per trial, and between fresh starts of the calibration walk (300)",
+    )
+    idf.add_argument(
+        "--lift-every",
+        type=_non_negative,
+        default=50,
+        metavar="K",
+        help="lift the hand and put it down elsewhere every K tries (50; 0: only at dead ends)",
     )
     idf.add_argument("--model-seed", type=_non_negative, default=0, help="seed of the objects' landmarks and models")
     idf.add_argument("--models", type=Path, default=IDENTIFY_MODELS, help=f"models' folder (default {IDENTIFY_MODELS})")

@@ -189,7 +189,7 @@ def run_trials(
                 parts.append(identify(world, Identifier(models, spec.config, world), [rng], watched))
                 if progress is not None:
                     progress(1)
-            fields = ("belief", "decided", "answer", "place")
+            fields = ("belief", "decided", "answer", "placements", "place")
             out.append(_right_places(Trials(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields)), i))
             continue
         world = factory.build([landmarks] * spec.trials)
@@ -325,6 +325,8 @@ def summarise(spec: IdentifySpec, trials: Sequence[Trials], ceiling_of: dict | N
         "evidence": spec.config.evidence,
         "localisation": spec.config.localisation,
         "max_steps": spec.config.max_steps,
+        "lift_every": spec.config.lift_every,
+        "median_placements": float(np.median(np.concatenate([tr.placements for tr in trials]))),
         "accuracy": correct / total,
         "accuracy_ci95": [float(lo[0]), float(hi[0])],
         "decided_share": float(reached.mean()),
@@ -353,6 +355,12 @@ def summary_table(summary: dict) -> str:
         f"decided (belief >= {summary['threshold']}) in {summary['decided_share']:.0%} of trials; median "
         f"{summary['median_steps']:.0f} tries (quartiles {summary['steps_ci'][0]:.0f} to {summary['steps_ci'][1]:.0f}, "
         f"limit {summary['max_steps']})",
+        f"put down again a median {summary['median_placements']:g} times per trial ("
+        + (
+            f"lifted every {summary['lift_every']} tries, and at dead ends)"
+            if summary["lift_every"]
+            else "at dead ends)"
+        ),
         *(
             []
             if summary["place_at_answer"] is None

@@ -9,10 +9,16 @@ after the last allowed action (docs/model.md section 4; zeros before the first),
 tasks; a refused action leaves it as it was and says so in ``info["allowed"]``.
 ``info["object"]`` and ``info["location"]`` are the ground truth, for analysis only.
 
+With ``lift=True`` one more action, the last (``A + n``), lifts the hand and puts it down
+elsewhere: a random start, as at an episode's start, with the observation zeros again; it costs
+``step_cost`` and counts as a step. ``haptics identify --lift-every`` lifts on a schedule; here
+the agent chooses when.
+
 Keyword arguments: ``objects`` (default the distinct set of ``haptics identify``), ``hand``,
 ``world`` (``reference``, ``table`` or ``mujoco``), ``landmarks`` (per object), ``seed`` (object
 ``i``'s landmarks are drawn from ``streams(seed + i)``, as ``haptics identify --model-seed``
-draws them, so that its saved models fit this task's objects), ``step_cost``, ``max_steps``.
+draws them, so that its saved models fit this task's objects), ``step_cost``, ``max_steps``,
+``lift``.
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ class IdentifyTask:
         seed: int = 0,
         step_cost: float = 0.01,
         max_steps: int = 300,
+        lift: bool = False,
     ):
         if max_steps < 1 or step_cost < 0:
             raise BadEnvConfig(f"max_steps must be at least 1 and step_cost 0 or more, got {max_steps}, {step_cost}")
@@ -56,11 +63,14 @@ class IdentifyTask:
         if len(sizes) != 1:
             raise BadEnvConfig(f"the objects' inputs differ in size ({sorted(sizes)}): give them as many landmarks")
         self.n_hand_actions = len(self.worlds[0].action_names)
-        self.n_actions = self.n_hand_actions + len(self.names)
+        self.lift = self.n_hand_actions + len(self.names) if lift else None
+        """The lift action's index (None without it)."""
+        self.n_actions = self.n_hand_actions + len(self.names) + bool(lift)
         self.obs_size = sizes.pop()
         self.step_cost, self.max_steps = step_cost, max_steps
         self.current, self.steps = 0, 0
         self._obs = np.zeros(self.obs_size, np.float32)
+        self._rng = np.random.default_rng(0)  # the environment's generator, from each reset
 
     @property
     def world(self):
@@ -68,6 +78,7 @@ class IdentifyTask:
 
     def reset(self, rng: np.random.Generator) -> np.ndarray:
         self.current = int(rng.integers(len(self.worlds)))
+        self._rng = rng
         self.world.reset("random", [rng])
         self.steps = 0
         self._obs = np.zeros(self.obs_size, np.float32)
@@ -80,6 +91,12 @@ class IdentifyTask:
         a = int(action)
         if not 0 <= a < self.n_actions:
             raise ValueError(f"action must be in 0..{self.n_actions - 1}, got {action!r}")
+        if a == self.lift:
+            self.world.reset("random", [self._rng])
+            self._obs = np.zeros(self.obs_size, np.float32)  # nothing felt yet where it landed, as after a reset
+            self.steps += 1
+            truncated = self.steps >= self.max_steps
+            return self._obs.copy(), -self.step_cost, False, truncated, self.info(allowed=True, lifted=True)
         if a >= self.n_hand_actions:
             answer = a - self.n_hand_actions
             right = answer == self.current

@@ -20,6 +20,8 @@ from learning.learners import learner_config
 from learning.seeding import streams
 
 MSOM = learner_config("msom", side=2)
+BAYES = {"evidence": 1.0, "localisation": 1.0}
+"""Bayes' rule on the learner's predictions alone, as the hand computations below work it out."""
 
 
 def world(name="cube", hands=1, landmarks=2, seed=0):
@@ -48,7 +50,7 @@ def two_models(w):
 def test_the_belief_is_bayes_rule_on_the_backed_off_counts():
     w = world()
     models, felt = two_models(w)
-    config = IdentifyConfig(learner=MSOM, smoothing=2.0)
+    config = IdentifyConfig(learner=MSOM, smoothing=2.0, **BAYES)
     ident = Identifier(models, config, w)
     V = 3  # refused, felt, and any other
     # object a: unit prior (C[a] + 1/V) / (N[a] + 1) over 4 units' counts 24 and 8
@@ -75,8 +77,8 @@ def test_evidence_weighs_each_try():
     """Hand-computed: with evidence tau the log-belief moves by tau log q per try, q as with tau 1."""
     w = world()
     models, _ = two_models(w)
-    plain = Identifier(models, IdentifyConfig(learner=MSOM), w)
-    tempered = Identifier(models, IdentifyConfig(learner=MSOM, evidence=0.5), w)
+    plain = Identifier(models, IdentifyConfig(learner=MSOM, **BAYES), w)
+    tempered = Identifier(models, IdentifyConfig(learner=MSOM, evidence=0.5, localisation=1.0), w)
     np.testing.assert_allclose(tempered.predictions(), plain.predictions())
     q = plain.predictions()[:, 0, 3, plain.vocabulary[REFUSED]]
     for _ in range(3):  # three refused tries of action 3 (refused tries leave the patterns alone)
@@ -97,9 +99,9 @@ def test_localisation_weighs_the_learners_prediction_against_the_objects_frequen
     models, felt = two_models(w)
     V = 3
     frequencies = np.array([(np.array([24.0, 8.0, 0.0]) + 1 / V) / 33, (np.array([0.0, 4.0, 0.0]) + 1 / V) / 5])
-    learner = Identifier(models, IdentifyConfig(learner=MSOM), w).predictions()[:, 0, 3]
+    learner = Identifier(models, IdentifyConfig(learner=MSOM, **BAYES), w).predictions()[:, 0, 3]
     for lam in (0.0, 0.5):
-        ident = Identifier(models, IdentifyConfig(learner=MSOM, localisation=lam), w)
+        ident = Identifier(models, IdentifyConfig(learner=MSOM, evidence=1.0, localisation=lam), w)
         order = [ident.vocabulary[REFUSED], ident.vocabulary[felt], 2]
         pool = learner[:, order] ** lam * frequencies ** (1 - lam)
         np.testing.assert_allclose(ident.predictions()[:, 0, 3][:, order], pool / pool.sum(axis=1, keepdims=True))
@@ -194,3 +196,49 @@ def test_the_calibration_walk_puts_the_hand_down_afresh_as_often_as_trials_do():
         "cuboid", learner.arrays(), w, 0, IdentifyConfig(learner=MSOM, calibration_steps=1000, calibration_restart=0)
     )
     assert starts == [0]
+
+
+def test_a_lifted_hand_is_put_down_elsewhere_every_k_tries_and_keeps_its_belief():
+    w = world("cuboid", hands=3)  # no dead end on a bare cuboid: every fresh start is a lift
+    models, _ = two_models(w)
+    config = IdentifyConfig(learner=MSOM, threshold=1.0, max_steps=130, lift_every=40)
+    ident = Identifier(models, config, w)
+    tries, starts, kept = [0], [], []
+    reset, step, lost = w.reset, w.step, ident.lost
+
+    def counted_step(*args, **kwargs):
+        tries[0] += 1
+        return step(*args, **kwargs)
+
+    def noted_reset(*args, rows=None, **kwargs):
+        starts.append((tries[0], None if rows is None else rows.tolist()))
+        kept.append(ident.log_belief.copy())
+        return reset(*args, rows=rows, **kwargs)
+
+    def noted_lost(rows):
+        np.testing.assert_array_equal(ident.log_belief, kept[-1])  # the belief over objects stays
+        return lost(rows)
+
+    class Watch:
+        hand, tried = 1, []
+
+        def identify_step(self, step, belief, tried):
+            self.tried.append(tried)
+
+    w.reset, w.step, ident.lost = noted_reset, counted_step, noted_lost
+    trials = identify(w, ident, [np.random.default_rng([s, 0]) for s in range(3)], Watch())
+    said = [t for t, what in enumerate(Watch.tried) if what.startswith("put down elsewhere, then ")]
+    assert said == [40, 80, 120] and len(Watch.tried) == 130  # what a recording shows of the watched hand
+    # the first start (all hands), then all three together every 40 tries (steps of the batch)
+    assert starts == [(0, None), (40, [True] * 3), (80, [True] * 3), (120, [True] * 3)]
+    assert trials.placements.tolist() == [3, 3, 3] and (trials.decided == 130).all()
+    assert np.abs(kept[1]).max() > 0  # object a refuses action 3 now and then, b never: evidence
+    # without lifts the walk starts once
+    again = identify(
+        w,
+        Identifier(models, IdentifyConfig(learner=MSOM, threshold=1.0, max_steps=130, lift_every=0), w),
+        [np.random.default_rng([s, 0]) for s in range(3)],
+    )
+    assert again.placements.tolist() == [0, 0, 0]
+    with pytest.raises(BadIdentify, match="lift_every=-1"):
+        IdentifyConfig(lift_every=-1)

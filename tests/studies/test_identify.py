@@ -79,13 +79,19 @@ def test_identify_on_the_command_line(haptics, tmp_path):
     assert table.code == 0 and "confusion" in table.out and "against a ceiling of 1.000" in table.out
     same = json.loads(haptics(*args, "--json", "--policy", "random").out)["policies"]["random"]
     assert same == result["policies"]["random"]  # the same seeds, the same trials
+    assert (same["evidence"], same["localisation"], same["lift_every"]) == (0.5, 0.5, 50)  # the defaults
     # a share of each try's evidence: the same walks (random policy), each belief less peaked, so
-    # no trial decides sooner
-    tempered = json.loads(haptics(*args, "--json", "--policy", "random", "--evidence", "0.5").out)["policies"]
-    assert tempered["random"]["evidence"] == 0.5 and same["evidence"] == 1.0
-    assert tempered["random"]["localisation"] == same["localisation"] == 1.0
-    assert tempered["random"]["median_steps"] >= same["median_steps"]
-    assert tempered["random"]["steps_ci"][0] >= same["steps_ci"][0]
+    # no trial decides sooner than with Bayes' rule
+    bayes = json.loads(haptics(*args, "--json", "--policy", "random", "--evidence", "1").out)["policies"]["random"]
+    assert bayes["evidence"] == 1.0 and bayes["localisation"] == 0.5
+    assert same["median_steps"] >= bayes["median_steps"] and same["steps_ci"][0] >= bayes["steps_ci"][0]
+    # lifting the hand every 10 tries, against never: recorded, and the hand is put down more often
+    lifted, unlifted = (
+        json.loads(haptics(*args, "--json", "--policy", "random", "--lift-every", k).out)["policies"]["random"]
+        for k in ("10", "0")
+    )
+    assert lifted["lift_every"] == 10 and unlifted["lift_every"] == 0
+    assert lifted["median_placements"] > unlifted["median_placements"]
     with np.load(tmp_path / "m" / "00-1x1x1.npz") as saved:  # calibrated in walks as long as the trials
         assert json.loads(bytes(saved["facts"]).decode())["calibration_restart"] == 60
 

@@ -66,3 +66,32 @@ def test_bad_settings_are_named():
         gym.make("haptics/Identify-v0", objects=("cube", "no-such-thing"))
     with pytest.raises(BadEnvConfig, match="max_steps"):
         gym.make("haptics/Identify-v0", objects=SMALL, max_steps=0)
+
+
+def test_the_lift_action_puts_the_hand_down_elsewhere_and_passes_the_checker():
+    env = gym.make("haptics/Identify-v0", objects=SMALL, lift=True, step_cost=0.05)
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.action_space.n == 10 + 3 + 1
+    lift = env.unwrapped.task.lift
+    assert lift == 13
+    env.reset(seed=4)
+    task = env.unwrapped.task
+    where, moved = [int(task.world.state[0])], 0
+    for _ in range(10):
+        obs, reward, terminated, truncated, info = env.step(lift)
+        assert info["lifted"] and reward == -0.05 and not obs.any() and not (terminated or truncated)
+        moved += int(task.world.state[0]) != where[-1]
+        where.append(int(task.world.state[0]))
+    assert moved >= 5 and info["steps"] == 10  # a random start each time: it lands elsewhere
+    # with the same seed the same starts
+    env.reset(seed=4)
+    again = [int(task.world.state[0])]
+    for _ in range(10):
+        env.step(lift)
+        again.append(int(task.world.state[0]))
+    assert again == where
+    # without it, that index is not an action
+    plain = gym.make("haptics/Identify-v0", objects=SMALL)
+    plain.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action must be in 0\.\.12"):
+        plain.unwrapped.step(13)
