@@ -375,7 +375,7 @@ class Trials:
     """``[B]`` the tries each trial took to decide (``max_steps`` when it never did)."""
     answer: np.ndarray
     """``[B]`` the object each trial answered (the most believed at its end)."""
-    placements: np.ndarray | None = None
+    placements: np.ndarray
     """``[B]`` the times each trial's hand was put down again after its start (dead ends, lifts)."""
     place: np.ndarray | None = None
     """``[B]`` for an observer: whether the answered object's model had the hand where it was at
