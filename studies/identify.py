@@ -189,8 +189,8 @@ def run_trials(
                 parts.append(identify(world, Identifier(models, spec.config, world), [rng], watched))
                 if progress is not None:
                     progress(1)
-            fields = ("belief", "decided", "answer", "placements", "place")
-            out.append(_right_places(Trials(*(np.concatenate([getattr(p, f) for p in parts]) for f in fields)), i))
+            joined = {f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in dataclasses.fields(Trials)}
+            out.append(_right_places(Trials(**joined), i))
             continue
         world = factory.build([landmarks] * spec.trials)
         identifier = Identifier(models, spec.config, world)

@@ -79,10 +79,14 @@ class IdentifyTask:
     def reset(self, rng: np.random.Generator) -> np.ndarray:
         self.current = int(rng.integers(len(self.worlds)))
         self._rng = rng
-        self.world.reset("random", [rng])
         self.steps = 0
-        self._obs = np.zeros(self.obs_size, np.float32)
+        self._put_down()
         return self._obs.copy()
+
+    def _put_down(self) -> None:
+        """The hand at a random start of the current object, nothing felt there yet."""
+        self.world.reset("random", [self._rng])
+        self._obs = np.zeros(self.obs_size, np.float32)
 
     def info(self, **more) -> dict[str, Any]:
         return {"object": self.current, "location": int(self.world.locations()[0]), "steps": self.steps, **more}
@@ -92,8 +96,7 @@ class IdentifyTask:
         if not 0 <= a < self.n_actions:
             raise ValueError(f"action must be in 0..{self.n_actions - 1}, got {action!r}")
         if a == self.lift:
-            self.world.reset("random", [self._rng])
-            self._obs = np.zeros(self.obs_size, np.float32)  # nothing felt yet where it landed, as after a reset
+            self._put_down()
             self.steps += 1
             truncated = self.steps >= self.max_steps
             return self._obs.copy(), -self.step_cost, False, truncated, self.info(allowed=True, lifted=True)
