@@ -9,10 +9,12 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import functools
 import json
 import os
 import signal
 import sys
+import warnings
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -450,6 +452,7 @@ def cmd_mesh_info(args: argparse.Namespace) -> int:
 
     from haptics.objects.landmarks import draw_landmarks
     from haptics.objects.mesh import read_mesh
+    from haptics.physics.surface import HEADINGS
     from studies.describe import describe_read
 
     png = check_writable(args.png, "picture (--png)") if args.png is not None else None
@@ -481,7 +484,11 @@ def cmd_mesh_info(args: argparse.Namespace) -> int:
         print(f"  object: curved (not made of unit cells), {shape}, {report.final_faces} faces")
         print(f"  collision: {report.collision}")
         print(f"  locations: {report.locations} surface patches of about one cell")
-        print(f"  the palm rests on {report.reachable_locations} of them (placed there in MuJoCo)")
+        tried = " of them" if report.rest_tried == report.locations else f" of {report.rest_tried} tried"
+        print(
+            f"  the palm rests on {report.reachable_locations}{tried} (put down there in MuJoCo at up to "
+            f"{HEADINGS} headings: the test explore uses)"
+        )
         note_ = f"; {report.symmetry_note}" if report.symmetry_note else ""
         print(f"  symmetries (axis-aligned proper rotations): {report.symmetries}{note_}")
         return 0
@@ -598,8 +605,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def mesh_scale(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--scale", type=float, help="mesh objects: cells per file unit (default: the mesh's own grid)")
-        p.add_argument("--units", choices=("m", "cm", "mm"), help="mesh objects: the file's units (a cell is 5 cm)")
+        p.add_argument("--scale", type=float, help="mesh objects: cells (5 cm) per file unit (default: see --units)")
+        p.add_argument(
+            "--units",
+            choices=("m", "cm", "mm", "in"),
+            help="mesh objects: the file's units (default: the one that makes its size plausible, metres first)",
+        )
         p.add_argument(
             "--repair",
             choices=REPAIR_LEVELS,
@@ -607,7 +618,9 @@ def build_parser() -> argparse.ArgumentParser:
             help="mesh objects: none (lossless fixes only), safe (plus filling holes, joining overlapping parts, "
             "decimating) or full (plus a watertight remesh of what stays open); default full",
         )
-        p.add_argument("--piece", type=int, help="mesh objects of several separate pieces: which one (1 = the largest)")
+        p.add_argument(
+            "--piece", type=int, help="mesh files of several separate objects: which one (default 1, the largest)"
+        )
 
     def common(p: argparse.ArgumentParser) -> None:
         p.add_argument("--object", default="cube", help=OBJECT_HELP)
@@ -805,10 +818,18 @@ def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
+def _warn(command: str, message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as one line in the tool's words: ``haptics COMMAND: warning: ...``."""
+    text = " ".join(str(message).split())
+    print(f"haptics {command}: warning: {text}", file=sys.stderr if file is None else file)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     import torch
+
+    from haptics.objects.repair import ignore_trimesh_arithmetic
 
     torch.set_num_threads(int(os.environ.get(THREADS_ENV, "1")))
     # SIGTERM ends a run as Ctrl-C does: files are closed whole. A job started in the background
@@ -818,7 +839,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     signal.signal(signal.SIGTERM, _terminate)
     signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
-        return args.run(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = functools.partial(_warn, args.command)
+            ignore_trimesh_arithmetic()
+            return args.run(args)
     except (UsageError, *USER_ERRORS) as e:
         print(f"haptics {args.command}: error: {e}", file=sys.stderr)
         return EXIT_USAGE

@@ -7,6 +7,8 @@ import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
+
 from haptics.objects.box import Box
 from haptics.objects.mesh import CELL_METRES, MeshRead, read_mesh
 from haptics.objects.patches import PatchedMesh
@@ -15,6 +17,7 @@ from haptics.objects.repair import DEFAULT_LEVEL
 from haptics.physics.surface import SurfaceHands
 from haptics.rules.hands import ArticulatedRules, rules_for
 from haptics.rules.table import compile_rules
+from haptics.worlds.physical import NowhereToRest, nowhere_message
 
 
 def graph_summary(obj: Box, hand: str, progress: Callable[[int], None] | None = None) -> dict:
@@ -66,7 +69,7 @@ class MeshReport:
     """Unit squares, or a curved object's patches."""
     reachable_locations: int
     """Squares the palm/finger hand can touch from the RL start (reference rules); on a curved
-    object, patches on which the palm, placed by MuJoCo, comes to rest touching."""
+    object, patches on which the palm, put down by MuJoCo, rests (of ``rest_tried``)."""
     states: int | None
     """Hand states reachable from the RL start (None for a curved object: its states are continuous)."""
     symmetries: int
@@ -88,6 +91,9 @@ class MeshReport:
     """Convex parts MuJoCo collides it as (boxes: geoms)."""
     final_faces: int = 0
     """Faces of the surface the object is made of (after repair)."""
+    rest_tried: int = 0
+    """Patches the palm was put down on to count ``reachable_locations`` (curved objects: all, or
+    an even sample of ``REST_SAMPLE`` when there are more)."""
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -128,6 +134,7 @@ def describe_read(read: MeshRead) -> MeshReport:
     if isinstance(obj, PatchedMesh):
         parts = obj.collision_parts()
         sym = obj.symmetry()
+        resting, tried = _resting_patches(obj)
         note = "a sphere: without landmarks every patch is one orbit" if sym.sphere else ""
         if not sym.sphere and sym.kept < sym.mesh_rotations:
             note = f"{sym.kept} of them map the patches onto themselves (the ceiling counts those)"
@@ -138,7 +145,8 @@ def describe_read(read: MeshRead) -> MeshReport:
             convex=parts.convex,
             collision=parts.describe(),
             parts=len(parts.parts),
-            reachable_locations=_resting_patches(obj),
+            reachable_locations=resting,
+            rest_tried=tried,
             states=None,
             symmetries=sym.mesh_rotations,
             symmetry_note=note,
@@ -160,11 +168,22 @@ def describe_read(read: MeshRead) -> MeshReport:
     )
 
 
-def _resting_patches(obj) -> int:
-    """Patches on which a palm placed at the middle, heading along x, rests touching (MuJoCo)."""
+REST_SAMPLE = 200
+"""Most patches ``mesh-info`` puts the palm down on to count where it rests (spread evenly over
+the patches' numbers); an object with more is sampled. Each try settles the physics (about 2 to
+25 ms, the more the more parts)."""
+
+
+def _resting_patches(obj) -> tuple[int, int]:
+    """``(resting, tried)``: of up to ``REST_SAMPLE`` patches, those on whose middle a palm put
+    down rests, at one of four headings: the test of a world's reset (``SurfaceHands.rest_at``),
+    where it draws a patch at random. Where none of them does, every patch is searched as a world
+    searches it before it gives up (every spot of each): an object is refused, as the world would
+    refuse it, only if the palm rests nowhere on it."""
     hands = SurfaceHands(obj, [[]])
-    cell = hands.cell
-    return sum(
-        bool(hands.place_poses([hands.pose_at(obj.centres[p] * cell, 0.0)], [0])[0].contacts[0])
-        for p in range(obj.n_locations)
-    )
+    n = obj.n_locations
+    tried = np.unique(np.linspace(0, n - 1, min(n, REST_SAMPLE)).round().astype(int))
+    resting = sum(hands.rest_at(0, int(p), spots=1) is not None for p in tried)
+    if resting == 0 and hands.first_rest(0, np.arange(n)) is None:
+        raise NowhereToRest(nowhere_message(obj))
+    return resting, len(tried)

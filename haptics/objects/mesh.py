@@ -23,12 +23,14 @@ import trimesh
 from haptics.objects.box import BadObject, Box
 from haptics.objects.formats import SUFFIXES, BadMesh, read_geometry
 from haptics.objects.patches import PatchedMesh
+from haptics.objects.pieces import JOIN_GAP, MIN_LENGTH, MIN_THICKNESS
 from haptics.objects.polycube import Polycube
 from haptics.objects.repair import DEFAULT_LEVEL, Step, check_level, lossless
 from haptics.objects.repair import repair as repair_mesh
 
 MESH_SUFFIXES = SUFFIXES
-UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001}
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254}
+"""File units a user can name (``--units``), in metres."""
 CELL_METRES = 0.05
 """One cell in metres (``haptics.physics.scene.SceneConfig.cell``): the hand's pads are 4.5 cm."""
 GRID_TOLERANCE = 1e-6
@@ -39,10 +41,69 @@ class NotCells(BadMesh):
     """The mesh is not made of unit cells (it is read as a curved object instead)."""
 
 
-CURVED_DEFAULT_CELLS = 4.0
-"""Largest extent, in cells, of a curved mesh whose file units are not metres of a sensible size."""
-CURVED_METRES = (1.0, 20.0)
-"""A curved mesh is read in metres when its largest extent is this many cells (5 cm to 1 m)."""
+METRES_RANGE = (0.02, 2.5)
+"""Largest extent, in metres, of an object read in metres when its file does not say (2 cm to
+2.5 m: pybullet_data ships a 1 m football, a 1.5 m torus and a 2 m open box at their files'
+sizes). Metres come first: they are MuJoCo's unit and the robotics packages'."""
+OTHER_RANGE = (0.03, 1.0)
+"""Largest extent, in metres, that makes a reading in another unit plausible (3 cm to 1 m: things
+a hand explores). Narrower than metres': 117 units of a robot link in mm would be 1.17 m in cm."""
+UNIT_ORDER = {".stl": ("mm", "cm")}
+"""The units tried after metres, by file suffix: STL files come mostly from CAD and 3D printing,
+in millimetres; other files (scans, game assets) in centimetres first. Inches are not guessed:
+any size they would make plausible, centimetres or millimetres make plausible first."""
+OTHER_UNITS = ("cm", "mm")
+FITTED_CELLS = 4.0
+"""Largest extent, in cells (20 cm), of a curved mesh that no unit makes a plausible size."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Scale:
+    """How the file's numbers become cells."""
+
+    cells_per_unit: float
+    how: str
+    """What was chosen and why, for ``mesh-info`` (``metres``, ``cm: in metres it would be 10.3 m``...)."""
+    unit: str | None = None
+    """The unit chosen (``m``, ``cm``, ``mm``, ``in``), or None (fitted, own grid, ``--scale``)."""
+
+
+def _shown_metres(metres: float) -> str:
+    if metres >= 1000:
+        return f"{metres / 1000:.3g} km"
+    if metres >= 1:
+        return f"{metres:.3g} m"
+    if metres >= 0.01:
+        return f"{100 * metres:.3g} cm"
+    return f"{1000 * metres:.3g} mm"
+
+
+def choose_units(path: Path, largest: float, model: bool = False) -> Scale:
+    """The unit that gives the file's largest extent (``largest``, in file units) a plausible
+    size: metres where that lies in ``METRES_RANGE`` (always for an object model: MJCF and URDF
+    are metres), else the first of the suffix's ``UNIT_ORDER`` in ``OTHER_RANGE``; else fitted to
+    ``FITTED_CELLS``. ``how`` says which, and what the others would have given."""
+    if not largest > 0:
+        raise BadMesh(f"{path}: the mesh is flat (no extent)")
+    metres = 1.0 / CELL_METRES
+    if model:
+        return Scale(metres, "metres: an object model's unit", "m")
+    lo, hi = METRES_RANGE
+    if lo <= largest <= hi:
+        return Scale(metres, "metres", "m")
+    tried = [f"in metres it would be {_shown_metres(largest)}"]
+    lo, hi = OTHER_RANGE
+    for unit in UNIT_ORDER.get(path.suffix.lower(), OTHER_UNITS):
+        size = largest * UNITS[unit]
+        if lo <= size <= hi:
+            return Scale(UNITS[unit] * metres, f"{unit}: {tried[0]}, in {unit} {_shown_metres(size)}", unit)
+        tried.append(f"in {unit} {_shown_metres(size)}")
+    why = "; ".join(tried)
+    return Scale(
+        FITTED_CELLS / largest,
+        f"fitted to {FITTED_CELLS * CELL_METRES * 100:g} cm: no unit gives a "
+        f"size between {_shown_metres(lo)} and {_shown_metres(hi)} ({why})",
+    )
 
 
 def is_mesh_path(spec: str) -> bool:
@@ -62,14 +123,15 @@ class MeshRead:
     """``yes`` (as read) or ``repaired``."""
     cells_per_unit: float
     scale_from: str
-    """How ``cells_per_unit`` was chosen (``metres``, ``--units cm``, ``--scale``, ``own grid``, ``fitted``)."""
+    """How ``cells_per_unit`` was chosen and why (``metres``, ``cm: in metres it would be 10.3 m...``,
+    ``own grid...``, ``fitted...``, ``--units cm``, ``--scale``)."""
     obj: Box | PatchedMesh
     steps: list[Step]
     """The repair steps that changed something (``haptics.objects.repair``)."""
     source: str
     """What the file held (``mesh``, ``scene of N mesh nodes``, ``MJCF model: ...``)."""
     pieces: int = 1
-    """Separate objects in the file (one was chosen with ``--piece`` when more)."""
+    """Separate objects in the file (one was chosen, ``--piece``, default the largest, when more)."""
     given_parts: bool = False
     """The collision parts are the file's (an MJCF model's collision geoms)."""
 
@@ -95,20 +157,25 @@ def _on_grid(vertices: np.ndarray, scale: float) -> bool:
     return bool(np.abs(v - np.round(v)).max() <= GRID_TOLERANCE * max(1.0, float(v.max())) * 10)
 
 
-def _default_scale(path: Path, vertices: np.ndarray) -> float:
-    """Metres (a cell is 5 cm, the hand's size) when the vertices lie on that grid and the
-    object stays small; otherwise the mesh's own grid (a mesh drawn in cells, say)."""
-    metres = 1.0 / CELL_METRES
-    extent = (vertices.max(axis=0) - vertices.min(axis=0)) * metres
-    if _on_grid(vertices, metres) and np.prod(np.maximum(np.round(extent), 1)) <= MAX_CELLS:
-        return metres
+def _cell_scale(path: Path, vertices: np.ndarray, real: Scale) -> Scale:
+    """The scale at which an axis-aligned mesh is read as unit cells: its real size (metres, or
+    the unit ``real`` chose) when the vertices lie on the 5 cm grid and the object stays within
+    ``MAX_CELLS``; else the mesh's own grid when it is drawn in whole file units (a mesh drawn in
+    cells); else ``NotCells`` (it is read as a curved object at its real size)."""
+    extent = vertices.max(axis=0) - vertices.min(axis=0)
+    readings = [Scale(1.0 / CELL_METRES, "metres, on the 5 cm grid", "m")]
+    if real.unit not in (None, "m"):
+        readings.append(dataclasses.replace(real, how=f"{real.how}; on the 5 cm grid"))
+    for reading in readings:
+        cells = np.prod(np.maximum(np.round(extent * reading.cells_per_unit), 1))
+        if _on_grid(vertices, reading.cells_per_unit) and cells <= MAX_CELLS:
+            return reading
     own = _grid_scale(path, vertices)
-    if np.prod((vertices.max(axis=0) - vertices.min(axis=0)) * own) > MAX_CELLS:
-        raise NotCells(
-            f"{path}: not made of unit cells (its vertices lie on no grid of at most {MAX_CELLS} cells, "
-            "in metres or in its own units)"
-        )
-    return own
+    spacing = 1.0 / own
+    whole = spacing >= 1.0 - 1e-9 and abs(spacing - round(spacing)) <= 1e-6 * spacing
+    if whole and np.prod(extent * own) <= MAX_CELLS:
+        return Scale(own, f"own grid: drawn in cells of {spacing:g} file units")
+    raise NotCells(f"{path}: not made of unit cells at its size, in metres or in its own units")
 
 
 def _grid_scale(path: Path, vertices: np.ndarray) -> float:
@@ -128,9 +195,8 @@ def _cells(path: Path, mesh, scale: float) -> set[tuple[int, int, int]]:
     """The unit cells of a mesh scaled by ``scale``, or an error if it is not made of cells."""
     v = (mesh.vertices - mesh.vertices.min(axis=0)) * scale
     extent = v.max(axis=0)
-    if (extent < 1.0 - 1e-6).any():
-        shown = " x ".join(f"{e:.3g}" for e in extent)
-        raise BadMesh(f"{path}: too small for the hand: {shown} cells at {scale:g} cells per unit (at least 1 each)")
+    if (extent < 1.0 - 1e-6).any():  # thinner than a cell: a curved object, if a large enough one
+        raise NotCells(f"{path}: {shown_size(extent)} cells at {scale:g} cells per unit: thinner than a cell")
     if np.prod(np.round(extent)) > 50 * MAX_CELLS:
         raise BadMesh(f"{path}: {shown_size(extent)} cells at {scale:g} cells per unit: too large; give --scale")
     if not _on_grid(mesh.vertices, scale):
@@ -188,11 +254,13 @@ def load_object(
 ) -> Box | PatchedMesh:
     """The object a mesh file describes, in cells.
 
-    ``scale`` is cells per file unit; ``units`` (``m``, ``cm``, ``mm``) converts through the
-    5 cm cell; neither: metres when the vertices lie on the 5 cm grid (a cell the size of the
-    hand) or a curved object's size is plausible in metres, else the largest grid the vertices
-    lie on is one cell (a mesh drawn in cells). ``repair`` is a level of
-    ``haptics.objects.repair.LEVELS``; ``piece`` chooses one of several separate objects.
+    ``scale`` is cells per file unit; ``units`` (``m``, ``cm``, ``mm``, ``in``) converts through
+    the 5 cm cell; neither: the object's real size, in the unit that makes it plausible
+    (``choose_units``: metres first), read as unit cells where its vertices lie on the 5 cm grid
+    at that size, or on its own grid where it is drawn in whole file units (a mesh drawn in
+    cells); fitted to the hand where no unit makes its size plausible. ``repair`` is a level of
+    ``haptics.objects.repair.LEVELS``; ``piece`` chooses one of several separate objects
+    (default the largest).
     """
     return read_mesh(Path(path), scale, units, repair, piece).obj
 
@@ -206,113 +274,157 @@ def read_mesh(
 ) -> MeshRead:
     """The file read, repaired and checked once, with everything ``mesh-info`` reports."""
     check_level(repair)
+    given = _given_scale(scale, units) if scale is not None or units is not None else None
     geometry = read_geometry(path)
     try:
-        mesh, steps = lossless(geometry.vertices, geometry.faces)
+        mesh, steps = lossless(geometry.vertices, geometry.faces, _seams(path))
     except BadObject as e:
         raise BadMesh(f"{path}: {e}") from e
     file = mesh.copy()
     watertight = "yes" if mesh.is_watertight and mesh.is_winding_consistent else "repaired"
+    real = given or choose_units(path, float(mesh.extents.max()), geometry.model)
     whole = geometry.parts is None and len(mesh.split(only_watertight=False, repair=False)) == 1
-    found = _as_cells(path, mesh, scale, units) if whole else None
+    found = _as_cells(path, mesh, given, real) if whole else None
     if found is not None:
-        cells_per_unit, how, obj = found
-        return MeshRead(path, file, mesh, watertight, cells_per_unit, how, obj, steps, geometry.source)
-    cells_per_unit, how = _curved_scale(path, mesh, scale, units)
+        chosen, obj = found
+        return MeshRead(path, file, mesh, watertight, chosen.cells_per_unit, chosen.how, obj, steps, geometry.source)
+    parts = geometry.parts
     try:
-        repaired = repair_mesh(mesh, steps, cells_per_unit, repair, piece)
+        repaired = repair_mesh(mesh, steps, real.cells_per_unit, repair, piece)
+        unusable = _unusable(repaired, parts, real.cells_per_unit, piece)
     except BadObject as e:
-        raise BadMesh(f"{path}: {e}") from e
+        if geometry.fallback is None:
+            raise BadMesh(f"{path}: {e}") from e
+        repaired, unusable = None, str(e)
+    if unusable and geometry.fallback is not None:
+        # A model is one body: where its visual surface cannot be made one object, the union of
+        # its collision geoms (what it collides as) is the surface.
+        mesh, steps = lossless(*geometry.fallback, _seams(path))
+        steps.insert(
+            0, Step("collision surface", f"the visual mesh is unusable ({unusable}): the collision geoms' union")
+        )
+        try:
+            collision = repair_mesh(mesh, steps, real.cells_per_unit, repair, piece)
+        except BadObject as again:
+            if repaired is None:
+                raise BadMesh(f"{path}: {unusable}; its collision geoms neither: {again}") from again
+        else:
+            if repaired is None or collision.pieces == 1:
+                repaired, file, watertight = collision, mesh.copy(), "repaired"
     solid = repaired.mesh
-    if how in ("metres", "fitted") and repaired.pieces > 1:
-        cells_per_unit, how = _curved_scale(path, solid, scale, units)  # the chosen piece's own size
-    found = _as_cells(path, solid, scale, units) if geometry.parts is None else None
+    if real.unit is None and given is None and repaired.pieces > 1:
+        real = choose_units(path, float(solid.extents.max()), geometry.model)  # fitted: the chosen piece's own size
+    if parts is not None and repaired.pieces > 1:
+        parts = _parts_near(parts, solid, real.cells_per_unit)
+    found = _as_cells(path, solid, given, real) if geometry.parts is None else None
     if found is not None:
-        cells_per_unit, how, obj = found
+        real, obj = found
     else:
-        obj = _curved(path, solid, cells_per_unit, geometry.parts)
+        obj = _curved(path, solid, real.cells_per_unit, parts)
     return MeshRead(
         path,
         file,
         solid,
         watertight,
-        cells_per_unit,
-        how,
+        real.cells_per_unit,
+        real.how,
         obj,
         repaired.steps,
         geometry.source,
         repaired.pieces,
-        geometry.parts is not None,
+        parts is not None,
     )
 
 
-def _as_cells(path: Path, mesh, scale: float | None, units: str | None):
-    """``(cells per unit, how, Box or Polycube)`` if the closed mesh is made of unit cells, else None."""
+MODEL_MISMATCH = 0.2
+"""Cells (1 cm): a model's visual surface whose box lies further than this from its collision
+geoms' is not the surface the hand feels (LIBERO's bigger milk carton: a visual 14 cm tall, boxes
+22 cm)."""
+
+
+def _unusable(repaired, parts, cells_per_unit: float, piece: int | None) -> str:
+    """Why a model's repaired visual surface cannot be its surface (its collision geoms' union will
+    be), or ""."""
+    if repaired.pieces > 1 and piece is None:
+        return f"it is {repaired.pieces} separate objects"
+    if parts is None:
+        return ""
+    lo = np.min([np.asarray(v).min(axis=0) for v, _ in parts], axis=0)
+    hi = np.max([np.asarray(v).max(axis=0) for v, _ in parts], axis=0)
+    off = max(np.abs(lo - repaired.mesh.bounds[0]).max(), np.abs(hi - repaired.mesh.bounds[1]).max())
+    if off * cells_per_unit > MODEL_MISMATCH:
+        return f"its box lies up to {5 * off * cells_per_unit:.3g} cm from its collision geoms'"
+    return ""
+
+
+def _seams(path: Path) -> str:
+    """Why a file's vertices come doubled (the welding step's label)."""
+    suffix = path.suffix.lower()
+    if suffix == ".stl":
+        return "an STL file repeats each triangle's corners"
+    if suffix in (".obj", ".glb", ".gltf", ".ply", ".off"):
+        return "texture seams and split normals"
+    return "the model's meshes meet at shared corners"
+
+
+def _parts_near(parts, solid: trimesh.Trimesh, cells_per_unit: float):
+    """The given collision parts that belong to the chosen object (within ``JOIN_GAP`` of its box)."""
+    gap = JOIN_GAP / cells_per_unit
+    lo, hi = solid.bounds[0] - gap, solid.bounds[1] + gap
+    kept = [
+        (v, f) for v, f in parts if (np.asarray(v).min(axis=0) <= hi).all() and (np.asarray(v).max(axis=0) >= lo).all()
+    ]
+    return kept or None
+
+
+def _as_cells(path: Path, mesh, given: Scale | None, real: Scale):
+    """``(scale, Box or Polycube)`` if the closed mesh is made of unit cells, else None."""
     if not (mesh.is_watertight and mesh.is_winding_consistent):
         return None
     if not np.isclose(np.abs(mesh.face_normals).max(axis=1), 1.0, atol=1e-6).all():
         return None
     try:
-        cells_per_unit, how = _scale(path, mesh, scale, units)
-        cube = Polycube(_cells(path, mesh, cells_per_unit), name=path.stem)
+        chosen = given or _cell_scale(path, mesh.vertices, real)
+        cube = Polycube(_cells(path, mesh, chosen.cells_per_unit), name=path.stem)
     except NotCells:
         return None  # axis-aligned but off the grid: a curved object after all
-    if not np.isclose(mesh.area * cells_per_unit**2, cube.n_locations, rtol=1e-6):
+    if not np.isclose(mesh.area * chosen.cells_per_unit**2, cube.n_locations, rtol=1e-6):
         raise BadMesh(f"{path}: the surface does not match its cells (internal or doubled faces?)")
-    return cells_per_unit, how, Box(cube.size) if cube.is_box else cube
+    return chosen, Box(cube.size) if cube.is_box else cube
 
 
-MAX_PATCHES = 2_000
+MAX_PATCHES = 4_000
 """Most patches (cells of area) a curved object may have."""
-MIN_THICKNESS = 0.2
-"""Thinnest extent, in cells (1 cm), of a curved object: a plate or a tray is explored, a sheet is not."""
-
-
-def _curved_scale(path: Path, mesh, scale: float | None, units: str | None) -> tuple[float, str]:
-    """Cells per file unit of a curved mesh: metres when its size is plausible in metres."""
-    if scale is None and units is None:
-        largest = float(mesh.extents.max())
-        if largest <= 0:
-            raise BadMesh(f"{path}: the mesh is flat (no extent)")
-        lo, hi = CURVED_METRES
-        if lo <= largest / CELL_METRES <= hi:
-            return 1.0 / CELL_METRES, "metres"
-        return CURVED_DEFAULT_CELLS / largest, "fitted"
-    return _given_scale(scale, units)
 
 
 def _curved(path: Path, mesh, cells_per_unit: float, parts) -> PatchedMesh:
     """The ``PatchedMesh`` of a repaired mesh that is not made of unit cells."""
     scaled = mesh.copy()
     scaled.apply_scale(cells_per_unit)
-    if scaled.extents.max() < 1.0 - 1e-6 or scaled.extents.min() < MIN_THICKNESS:
+    if scaled.extents.max() < MIN_LENGTH or scaled.extents.min() < MIN_THICKNESS:
+        cm = " x ".join(f"{5 * e:.3g}" for e in scaled.extents)
+        times = max(MIN_LENGTH / scaled.extents.max(), MIN_THICKNESS / scaled.extents.min())
         raise BadMesh(
-            f"{path}: too small for the hand: {shown_size(scaled.extents)} cells at {cells_per_unit:g} cells per unit "
-            f"(at least 1 cell long and {MIN_THICKNESS} thick; one cell is the 5 cm palm): give --scale or --units"
+            f"{path}: too small for the hand: {cm} cm at {cells_per_unit:g} cells per unit (at least "
+            f"{5 * MIN_LENGTH:g} cm long and {5 * MIN_THICKNESS:g} cm thick, the palm's pad being 4.5 cm): "
+            f"--scale {cells_per_unit * times * 1.01:.3g} or more would make it large enough"
         )
     if scaled.area > MAX_PATCHES:
         raise BadMesh(f"{path}: {scaled.area:.0f} cells of surface, more than {MAX_PATCHES}; give a smaller --scale")
     given = None if parts is None else [(np.asarray(v) * cells_per_unit, np.asarray(f)) for v, f in parts]
     try:
-        return PatchedMesh(scaled, name=path.stem, parts=given)
+        return PatchedMesh(scaled, name=path.stem, parts=given, cells_per_unit=cells_per_unit)
     except BadObject as e:
         raise BadMesh(f"{path}: {e}") from e
 
 
-def _given_scale(scale: float | None, units: str | None) -> tuple[float, str]:
+def _given_scale(scale: float | None, units: str | None) -> Scale:
     if scale is not None and units is not None:
         raise BadMesh("give --scale or --units, not both")
     if units is not None:
         if units not in UNITS:
             raise BadMesh(f"unknown units {units!r}; use one of {', '.join(UNITS)}")
-        return UNITS[units] / CELL_METRES, f"--units {units}"
-    if not scale > 0:
-        raise BadMesh(f"--scale must be positive, got {scale}")
-    return float(scale), "--scale"
-
-
-def _scale(path: Path, mesh, scale: float | None, units: str | None) -> tuple[float, str]:
-    if scale is not None or units is not None:
-        return _given_scale(scale, units)
-    found = _default_scale(path, mesh.vertices)
-    return found, "metres" if np.isclose(found, 1.0 / CELL_METRES) else "own grid"
+        return Scale(UNITS[units] / CELL_METRES, f"--units {units}", units)
+    if not (scale is not None and np.isfinite(scale) and scale > 0):
+        raise BadMesh(f"--scale must be a positive number, got {scale}")
+    return Scale(float(scale), "--scale")

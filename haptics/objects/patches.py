@@ -26,9 +26,13 @@ from haptics.objects.box import FACES, BadObject
 from haptics.objects.convex import ConvexParts, convex_parts, given_parts
 
 MAX_EDGE = 0.25
-"""Longest mesh edge, in cells, kept for cutting patches (longer ones are subdivided)."""
+"""Longest mesh edge, in cells, kept for cutting patches (longer ones are subdivided): about 32
+faces per patch of one cell."""
 MAX_PATCH_FACES = 300_000
-"""More faces than this after subdivision are refused (the cut would be slow)."""
+"""Most faces after subdivision (the cut would be slow): a large object's edges are kept longer,
+up to ``LONGEST_EDGE``, to stay under it."""
+LONGEST_EDGE = 0.5
+"""Longest edge, in cells, that subdivision may keep on a large object (8 faces per patch)."""
 LLOYD_STEPS = 3
 SHARP_ANGLE = np.radians(30.0)
 """Edges whose faces meet at more than this are sharp (normals are not smoothed across them)."""
@@ -52,10 +56,16 @@ class PatchedMesh:
     """A curved object: a watertight mesh (in cells) and its surface patches."""
 
     def __init__(
-        self, mesh: trimesh.Trimesh, name: str = "mesh", parts: list[tuple[np.ndarray, np.ndarray]] | None = None
+        self,
+        mesh: trimesh.Trimesh,
+        name: str = "mesh",
+        parts: list[tuple[np.ndarray, np.ndarray]] | None = None,
+        cells_per_unit: float | None = None,
     ):
         """``mesh`` in cells; ``parts``: the convex parts it collides as, in the same frame, when
-        the file gives them (an MJCF model's collision geoms); None: worked out when needed."""
+        the file gives them (an MJCF model's collision geoms); None: worked out when needed.
+        ``cells_per_unit``: the scale its file was read at, for messages that suggest another."""
+        self.cells_per_unit = cells_per_unit
         mesh = mesh.copy()
         offset = -mesh.bounds[0]
         mesh.apply_translation(offset)
@@ -215,14 +225,19 @@ def _axis_rotations() -> list[np.ndarray]:
 
 
 def _subdivided(mesh: trimesh.Trimesh, name: str) -> trimesh.Trimesh:
-    if mesh.edges_unique_length.max() <= MAX_EDGE:
-        return mesh
-    v, f = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=MAX_EDGE, max_iter=20)
-    if len(f) > MAX_PATCH_FACES:
-        raise BadObject(f"{name}: {len(f)} faces once cut to {MAX_EDGE} cells; give a smaller --scale")
-    out = trimesh.Trimesh(v, f, process=True)
-    out.merge_vertices()
-    return out
+    edge = MAX_EDGE
+    while True:
+        if mesh.edges_unique_length.max() <= edge:
+            return mesh
+        v, f = trimesh.remesh.subdivide_to_size(mesh.vertices, mesh.faces, max_edge=edge, max_iter=20)
+        if len(f) <= MAX_PATCH_FACES:
+            break
+        if edge >= LONGEST_EDGE:
+            raise BadObject(f"{name}: {len(f)} faces once cut to {edge:g} cells; give a smaller --scale")
+        edge = min(edge * 1.25, LONGEST_EDGE)
+    # Not merged: subdivision shares each midpoint already, and merging would join the vertices a
+    # solid keeps apart where it touches itself (manifold3d's), breaking its faces' adjacency.
+    return trimesh.Trimesh(v, f, process=False)
 
 
 def _cut(mesh: trimesh.Trimesh, n: int, start: np.ndarray) -> np.ndarray:
@@ -230,21 +245,22 @@ def _cut(mesh: trimesh.Trimesh, n: int, start: np.ndarray) -> np.ndarray:
     centres = mesh.triangles_center
     a = mesh.face_adjacency
     w = np.linalg.norm(centres[a[:, 0]] - centres[a[:, 1]], axis=1)
-    graph = scipy.sparse.coo_matrix((w, (a[:, 0], a[:, 1])), shape=(len(centres),) * 2).tocsr()
-    if scipy.sparse.csgraph.connected_components(graph, directed=False)[0] != 1:
+    pairs = scipy.sparse.coo_matrix((w, (a[:, 0], a[:, 1])), shape=(len(centres),) * 2)
+    graph = (pairs + pairs.T).tocsr()  # both ways: searched as directed, it is not transposed at every search
+    if scipy.sparse.csgraph.connected_components(graph, directed=True, connection="weak")[0] != 1:
         raise BadObject("the mesh's surface is in more than one piece")
     seeds = [int(np.linalg.norm(centres - start, axis=1).argmin())]
-    nearest = scipy.sparse.csgraph.dijkstra(graph, directed=False, indices=seeds[0])
+    nearest = scipy.sparse.csgraph.dijkstra(graph, directed=True, indices=seeds[0])
     while len(seeds) < n:
         seeds.append(int(nearest.argmax()))
         # Only faces nearer the new seed than to every earlier one change: none lies further
         # from it than the current largest distance, so the search stops there.
-        reach = scipy.sparse.csgraph.dijkstra(graph, directed=False, indices=seeds[-1], limit=float(nearest.max()))
+        reach = scipy.sparse.csgraph.dijkstra(graph, directed=True, indices=seeds[-1], limit=float(nearest.max()))
         nearest = np.minimum(nearest, reach)
     areas = mesh.area_faces
     for _ in range(LLOYD_STEPS + 1):
         _, _, sources = scipy.sparse.csgraph.dijkstra(
-            graph, directed=False, indices=seeds, min_only=True, return_predecessors=True
+            graph, directed=True, indices=seeds, min_only=True, return_predecessors=True
         )
         label = np.searchsorted(np.sort(seeds), sources)
         order = np.argsort(seeds)

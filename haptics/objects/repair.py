@@ -13,27 +13,37 @@ lossless (every level, ``--repair none`` included): they change no point of the 
   ``decimate``            more faces than the object's budget (``FACES_PER_CELL`` per square
                           cell of surface) are cut to it by manifold3d's simplification (a solid
                           stays a solid), else by quadric decimation (fast-simplification)
-``full`` (the default) adds the last resort
+``full`` (the default) adds the last resorts (``haptics.objects.remesh``)
   ``remesh``              what stays open (a single-walled shell, a scan with large holes) is
                           replaced by the watertight boundary of the surface thickened by
                           ``REMESH_THICKNESS`` (a manifold3d level set on a grid well below a cell)
+  ``remesh whole``        the pieces of one object that do not join as they are (shells a few
+                          millimetres apart, crossing or nested shells) become one solid
+  ``fill cavities``       inner shells of a solid (walls of cavities the hand cannot reach) go
+
+Before any of it, the file's pieces are grouped into objects (``haptics.objects.pieces``):
+pieces that touch, overlap, nest or lie within ``JOIN_GAP`` of each other are one object; a file
+of several objects is a scene, from which ``piece`` chooses one (default 1, the largest) and the
+rest is left out, saying so (``choose piece``). No object is refused for its topology.
 
 Every step that changes geometry reports its deviation: the largest distance, in cells, from
 the repaired surface to the file's (measured on sampled points), and the volume change where
 both are closed. A step whose deviation exceeds ``MAX_DEVIATION`` is refused with that figure,
-and the next level's step is tried. Pieces that stay separate after the union are separate
-objects: refused with their count unless ``piece`` chooses one (never merged).
+and the next level's step is tried.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 import trimesh
 from scipy.spatial import cKDTree
 
 from haptics.objects.box import BadObject
+from haptics.objects.pieces import JOIN_GAP, Piece, describe_left_out, objects
+from haptics.objects.remesh import REMESH_STEP, outwards, thickened, whole
 
 LEVELS = ("none", "safe", "full")
 """``--repair`` levels: lossless steps only; plus the close repairs; plus the remesh."""
@@ -44,12 +54,6 @@ FACES_PER_CELL = 300
 """Face budget per square cell of surface: triangles of about a tenth of a cell (5 mm) across."""
 FACE_BUDGET = (2_000, 40_000)
 """The face budget's floor and ceiling, whatever the area."""
-REMESH_STEP = 0.06
-"""Grid step of the watertight remesh, in cells (3 mm)."""
-REMESH_THICKNESS = 0.06
-"""Half the thickness, in cells, of the solid the remesh wraps around an open surface."""
-REMESH_MAX_POINTS = 4_000_000
-"""Most grid points a remesh evaluates (the step grows on large objects to stay under it)."""
 TOUCH_GAP = 0.02
 """Closed pieces nearer each other than this many cells (1 mm) are taken to touch."""
 MESHFIX_FACES = 50_000
@@ -99,14 +103,23 @@ class Repaired:
         return max((s.deviation for s in self.steps), default=0.0)
 
 
+def ignore_trimesh_arithmetic() -> None:
+    """Filter out (in the current ``warnings`` context) trimesh's numpy warnings on the degenerate
+    meshes repair passes through (the centre of mass of a zero volume): not the user's to act on."""
+    warnings.filterwarnings("ignore", category=RuntimeWarning, module="trimesh")
+
+
 def check_level(level: str) -> str:
     if level not in LEVELS:
         raise RepairRefused(f"unknown repair level {level!r}; use one of {', '.join(LEVELS)}")
     return level
 
 
-def lossless(vertices: np.ndarray, faces: np.ndarray) -> tuple[trimesh.Trimesh, list[Step]]:
-    """The steps that move no point of the surface: weld, drop bad faces, fix winding."""
+def lossless(
+    vertices: np.ndarray, faces: np.ndarray, doubled: str = "texture seams"
+) -> tuple[trimesh.Trimesh, list[Step]]:
+    """The steps that move no point of the surface: weld, drop bad faces, fix winding.
+    ``doubled`` says why the file's vertices come doubled (the welding step's label)."""
     steps = []
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     n = len(mesh.vertices)
@@ -117,7 +130,7 @@ def lossless(vertices: np.ndarray, faces: np.ndarray) -> tuple[trimesh.Trimesh, 
     if not (mesh.is_watertight and not welded.is_watertight):
         mesh = welded
     if len(mesh.vertices) < n:
-        steps.append(Step("merge vertices", f"{n - len(mesh.vertices)} duplicate vertices welded (texture seams)"))
+        steps.append(Step("merge vertices", f"{n - len(mesh.vertices)} duplicate vertices welded ({doubled})"))
     n = len(mesh.faces)
     mesh.update_faces(mesh.nondegenerate_faces(height=1e-12 * max(float(mesh.scale), 1e-12)))
     degenerate = n - len(mesh.faces)
@@ -147,47 +160,85 @@ def repair(
 ) -> Repaired:
     """``mesh`` (after ``lossless``) made one watertight solid, or ``RepairRefused``.
 
-    ``piece`` (1 = the largest by volume) chooses one of several separate objects."""
+    ``piece`` (default 1: the largest by the volume of its hull of those large and thick enough
+    for the hand) chooses one of several separate objects; the others are left out (a ``choose
+    piece`` step says what)."""
     check_level(level)
-    file_mesh = mesh.copy()
-    reference = _Reference(file_mesh, cells_per_unit)
     components = mesh.split(only_watertight=False, repair=False)
-    closed = [c for c in components if c.is_watertight and c.is_winding_consistent]
-    open_ = [c for c in components if not (c.is_watertight and c.is_winding_consistent)]
-    if open_:
-        if level == "none":
-            raise RepairRefused(
-                f"the mesh is not watertight ({_open_edges(mesh)} open edges); --repair none does not close it"
-            )
-        fixed = []
-        for c in open_:
-            fixed.append(_close(c, reference, level, steps))
-        closed = closed + fixed
-    solids = closed
-    if len(solids) > 1:
-        if level == "none":
-            raise RepairRefused(f"the mesh is in {len(solids)} pieces; --repair none does not join them")
-        solids = _union(solids, reference, steps)
-    pieces = len(solids)
+    found = objects(components, cells_per_unit)
+    pieces = len(found)
+    chosen = 1 if piece is None else piece
+    if not 1 <= chosen <= pieces:
+        held = f"{pieces} separate objects (1 to {pieces})" if pieces > 1 else "one object"
+        raise RepairRefused(f"--piece {chosen}: the file holds {held}")
+    mine = found[chosen - 1]
     if pieces > 1:
-        if piece is None:
-            raise RepairRefused(
-                f"{pieces} separate objects (pieces that do not touch); choose one with --piece K "
-                f"(1 = the largest of {pieces})"
+        left = describe_left_out([p for i, p in enumerate(found) if i != chosen - 1], cells_per_unit)
+        steps.append(
+            Step(
+                "choose piece", f"object {chosen} of {pieces} (1 = the largest for the hand); {left}; --piece K chooses"
             )
-        if not 1 <= piece <= pieces:
-            raise RepairRefused(f"--piece {piece}: the file holds {pieces} separate objects (1 to {pieces})")
-        solids = sorted(solids, key=lambda s: -abs(s.volume))
-        chosen = solids[piece - 1]
-        steps.append(Step("choose piece", f"piece {piece} of {pieces} separate objects (by volume)"))
-        solids = [chosen]
-    elif piece not in (None, 1):
-        raise RepairRefused(f"--piece {piece}: the file holds one object")
-    (solid,) = solids
+        )
+    reference = _Reference(mine.mesh, cells_per_unit)
+    solid = _one_solid(mine, reference, level, steps)
     solid = _decimate(solid, reference, level, steps)
     if solid.volume < 0:
         solid.invert()
     return Repaired(solid, _combined(steps), pieces)
+
+
+def _one_solid(mine: Piece, reference: _Reference, level: str, steps: list[Step]) -> trimesh.Trimesh:
+    """The pieces of one object as one watertight solid: as they are, closed and joined piece by
+    piece where that works, else (``full``) remeshed as a whole; cavities filled."""
+    parts = list(mine.parts)
+    if len(parts) == 1 and _solid(parts[0]):
+        return _without_cavities(parts[0], steps)
+    if level == "none":
+        if not all(_solid(p) for p in parts):
+            raise RepairRefused(
+                f"the mesh is not watertight ({_open_edges(mine.mesh)} open edges); --repair none does not close it"
+            )
+        raise RepairRefused(f"the mesh is in {len(parts)} pieces; --repair none does not join them")
+    tried = list(steps)
+    try:
+        closed = [
+            p if p.is_watertight and p.is_winding_consistent else _close(p, reference, level, tried) for p in parts
+        ]
+        solids = _union(closed, reference, tried) if len(closed) > 1 else closed
+        if len(solids) == 1:
+            steps[:] = tried
+            return _without_cavities(solids[0], steps)
+        why = f"joined piece by piece, {len(parts)} pieces stay {len(solids)} solids"
+    except RepairRefused as e:
+        why = str(e)
+    if level != "full":
+        raise RepairRefused(f"{why}; --repair full remeshes the object as one solid")
+    solid = whole(parts, reference.scale)
+    d = _within("the remesh of the whole object", solid, reference)
+    described = f"{len(parts)} pieces" if len(parts) > 1 else "its surface"
+    steps.append(
+        Step(
+            "remesh whole",
+            f"{described} rebuilt as one watertight solid ({why}; {len(solid.faces)} faces, "
+            f"a {REMESH_STEP:g}-cell grid, gaps up to {JOIN_GAP:g} cells closed)",
+            d,
+        )
+    )
+    return solid
+
+
+def _solid(mesh: trimesh.Trimesh) -> bool:
+    return bool(mesh.is_watertight and mesh.is_winding_consistent)
+
+
+def _without_cavities(solid: trimesh.Trimesh, steps: list[Step]) -> trimesh.Trimesh:
+    """``solid`` without the inner shells of cavities (one surface the hand can reach)."""
+    shells = solid.split(only_watertight=False, repair=False)
+    if len(shells) == 1:
+        return solid
+    outer = max(shells, key=lambda s: abs(s.volume))
+    steps.append(Step("fill cavities", f"{len(shells) - 1} inner shells dropped (cavities no hand reaches)"))
+    return outwards(outer)
 
 
 def _combined(steps: list[Step]) -> list[Step]:
@@ -268,7 +319,7 @@ def _close(piece: trimesh.Trimesh, reference: _Reference, level: str, steps: lis
         d = reference.deviation(filled)
         if d <= MAX_DEVIATION:
             steps.append(Step("fill holes", f"{holes} open edges closed (trimesh)", d))
-            return _outwards(filled)
+            return outwards(filled)
         tried.append(f"filling its holes moves the surface {d:.3f} cells")
     fixed = _meshfix(piece) if len(piece.faces) <= MESHFIX_FACES else None
     if fixed is not None:
@@ -282,7 +333,7 @@ def _close(piece: trimesh.Trimesh, reference: _Reference, level: str, steps: lis
         raise RepairRefused(
             f"not watertight ({holes} open edges): {why} (at most {MAX_DEVIATION} allowed); --repair full remeshes it"
         )
-    remeshed = _remesh(piece, reference)
+    remeshed = thickened(piece, reference.scale)
     d = reference.deviation(remeshed)
     if d > MAX_DEVIATION:
         raise RepairRefused(
@@ -293,13 +344,6 @@ def _close(piece: trimesh.Trimesh, reference: _Reference, level: str, steps: lis
         Step("remesh", f"{holes} open edges: rebuilt watertight around the surface ({len(remeshed.faces)} faces)", d)
     )
     return remeshed
-
-
-def _outwards(mesh: trimesh.Trimesh) -> trimesh.Trimesh:
-    trimesh.repair.fix_normals(mesh)
-    if mesh.volume < 0:
-        mesh.invert()
-    return mesh
 
 
 def _meshfix(piece: trimesh.Trimesh) -> trimesh.Trimesh | None:
@@ -313,7 +357,7 @@ def _meshfix(piece: trimesh.Trimesh) -> trimesh.Trimesh | None:
         return None
     if len(out.faces) == 0 or not out.is_watertight or not out.is_winding_consistent:
         return None
-    return _outwards(out)
+    return outwards(out)
 
 
 def _to_manifold(mesh: trimesh.Trimesh):
@@ -331,8 +375,8 @@ def _to_manifold(mesh: trimesh.Trimesh):
 def _from_manifold(m) -> trimesh.Trimesh:
     out = m.to_mesh()
     return trimesh.Trimesh(
-        np.asarray(out.vert_properties[:, :3], dtype=np.float64), np.asarray(out.tri_verts), process=True
-    )
+        np.asarray(out.vert_properties[:, :3], dtype=np.float64), np.asarray(out.tri_verts), process=False
+    )  # not merged: manifold3d keeps apart the vertices where a solid touches itself, and merging them breaks it
 
 
 def _union(solids: list[trimesh.Trimesh], reference: _Reference, steps: list[Step]) -> list[trimesh.Trimesh]:
@@ -386,11 +430,12 @@ def _decimate(solid: trimesh.Trimesh, reference: _Reference, level: str, steps: 
         )
     n = len(solid.faces)
     out = _simplified(solid, budget, reference.scale)
-    if out is None:
-        raise RepairRefused(f"decimating {n} faces to {budget} breaks the surface (not watertight afterwards)")
-    out = _outwards(out)
+    if out is None:  # the budget is for speed: a surface that will not simplify is kept as it is
+        return solid
+    out = outwards(out)
     d = _within(f"decimating {n} faces to {budget}", out, reference)
-    steps.append(Step("decimate", f"{n} faces cut to {len(out.faces)}", d, _volume_change(solid, out)))
+    short = "" if len(out.faces) <= 1.2 * budget else f" (its budget, {budget}, is not reached within the tolerances)"
+    steps.append(Step("decimate", f"{n} faces cut to {len(out.faces)}{short}", d, _volume_change(solid, out)))
     return out
 
 
@@ -398,18 +443,41 @@ SIMPLIFY_TOLERANCES = (0.0025, 0.005, 0.01, 0.02, 0.04)
 """Cells: manifold3d's simplification collapses edges that move the surface less than this."""
 
 
+PINCHED = 0.001
+"""Largest share of the volume that slivers pinched off by simplification may hold (they are dropped)."""
+
+
+def _main_piece(mesh: trimesh.Trimesh) -> trimesh.Trimesh | None:
+    """A simplified solid, without slivers pinched off a thin part (under ``PINCHED`` of its
+    volume); None if it is not closed or fell apart into pieces of weight."""
+    if not _solid(mesh):
+        return None
+    pieces = mesh.split(only_watertight=False, repair=False)
+    if len(pieces) == 1:
+        return mesh
+    main = max(pieces, key=lambda p: abs(p.volume))
+    if abs(main.volume) < (1 - PINCHED) * abs(mesh.volume):
+        return None
+    return main
+
+
 def _simplified(solid: trimesh.Trimesh, budget: int, scale: float) -> trimesh.Trimesh | None:
     """``solid`` cut to at most ``budget`` faces, still closed: manifold3d's simplification
-    (which keeps a solid a solid) at growing tolerances, else quadric decimation."""
+    (which keeps a solid a solid) at growing tolerances, else quadric decimation; where neither
+    reaches the budget closed, the fewest faces manifold3d reached (None: it reached nothing)."""
     import fast_simplification
     import manifold3d
 
     m = _to_manifold(solid)
+    best = None
     if m.status() == manifold3d.Error.NoError:
         for tolerance in SIMPLIFY_TOLERANCES:
-            out = m.simplify(tolerance / scale)
-            if out.num_tri() <= budget:
-                return _outwards(_from_manifold(out))
+            out = _main_piece(outwards(_from_manifold(m.simplify(tolerance / scale))))
+            if out is None:
+                break  # it fell apart: larger tolerances would cut more
+            if len(out.faces) <= budget:
+                return out
+            best = out
     v, f = fast_simplification.simplify(
         np.asarray(solid.vertices, dtype=np.float64), np.asarray(solid.faces, dtype=np.int64), target_count=budget
     )
@@ -419,51 +487,4 @@ def _simplified(solid: trimesh.Trimesh, budget: int, scale: float) -> trimesh.Tr
     closed = out.is_watertight and out.is_winding_consistent
     if closed and len(out.faces) <= 1.2 * budget and len(out.split(only_watertight=False, repair=False)) == 1:
         return out
-    return None
-
-
-def _remesh(piece: trimesh.Trimesh, reference: _Reference) -> trimesh.Trimesh:
-    """The boundary of the surface thickened by ``REMESH_THICKNESS``: always watertight."""
-    import manifold3d
-
-    scale = reference.scale
-    lo, hi = piece.bounds
-    pad = 3 * REMESH_THICKNESS / scale
-    lo, hi = lo - pad, hi + pad
-    step = REMESH_STEP / scale
-    n = np.ceil((hi - lo) / step).astype(int) + 1
-    while np.prod(n) > REMESH_MAX_POINTS:
-        step *= 1.25
-        n = np.ceil((hi - lo) / step).astype(int) + 1
-    # Unsigned distance to the surface on a grid (from dense surface samples), then looked up
-    # trilinearly by the level set.
-    count = int(np.clip(piece.area / (step / 3) ** 2, 20_000, 2_000_000))
-    samples, _ = trimesh.sample.sample_surface(piece, count, seed=2)
-    tree = cKDTree(np.concatenate([samples, piece.vertices]))
-    axes = [lo[i] + step * np.arange(n[i]) for i in range(3)]
-    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    dist, _ = tree.query(grid, workers=-1)
-    field = (REMESH_THICKNESS / scale - dist).reshape(n)
-    inv = 1.0 / step
-    nx, ny, nz = (int(k) - 1 for k in n)
-    flat = field
-
-    def sdf(x: float, y: float, z: float) -> float:
-        u, v, w = (x - lo[0]) * inv, (y - lo[1]) * inv, (z - lo[2]) * inv
-        i, j, k = min(max(int(u), 0), nx - 1), min(max(int(v), 0), ny - 1), min(max(int(w), 0), nz - 1)
-        a, b, c = min(max(u - i, 0.0), 1.0), min(max(v - j, 0.0), 1.0), min(max(w - k, 0.0), 1.0)
-        c00 = flat[i, j, k] * (1 - a) + flat[i + 1, j, k] * a
-        c10 = flat[i, j + 1, k] * (1 - a) + flat[i + 1, j + 1, k] * a
-        c01 = flat[i, j, k + 1] * (1 - a) + flat[i + 1, j, k + 1] * a
-        c11 = flat[i, j + 1, k + 1] * (1 - a) + flat[i + 1, j + 1, k + 1] * a
-        return float((c00 * (1 - b) + c10 * b) * (1 - c) + (c01 * (1 - b) + c11 * b) * c)
-
-    bounds = [*lo.tolist(), *hi.tolist()]
-    m = manifold3d.Manifold.level_set(sdf, bounds, step, 0.0)
-    out = _from_manifold(m)
-    if len(out.faces) == 0:
-        raise RepairRefused("the remesh found no surface (the mesh is thinner than its grid)")
-    pieces = out.split(only_watertight=False, repair=False)
-    if len(pieces) > 1:  # the thickened shell of a closed-but-broken surface has an inner wall too
-        out = max(pieces, key=lambda p: p.area)
-    return _outwards(out)
+    return best

@@ -32,6 +32,11 @@ MERGE = 1e-8
 """trimesh's ``tol.merge``: squared distances this close are a tie between two triangles."""
 MAX_WIDTH = 256
 """Most nearest triangles searched at once per point (beyond, a point is searched alone)."""
+HEADINGS = 4
+"""Headings (quarter turns from the object's x axis) a palm is put down at, per spot, when
+patches are tried in turn (``SurfaceHands.rest_at``)."""
+SPOTS = 5
+"""Points of a patch tried in turn (``SurfaceHands.spots``): its middle and four spread over it."""
 TIE = 1e-16
 """Squared distances (m^2) that differ less than this are equal: the nearest triangle of a point on
 an edge does not depend on the float noise in the point."""
@@ -348,6 +353,48 @@ class SurfaceHands(TouchHands):
         """Whether a pad at ``pose`` (from ``pose_at``) rests on the surface: not lifted to the
         limit (``MAX_LIFT``: a crevice or a fold round its foot)."""
         return pose.lift < MAX_LIFT * self.cell * (1 - 1e-9)
+
+    def put_down(self, b: int, point: np.ndarray, angle: float):
+        """Hand ``b`` put down at ``point`` (cells, on the surface), heading ``angle``: its outcome
+        where the palm rests there (it touches, settled within the servos' tracking limits, else
+        every action would read as blocked from its first step, and it is not wedged in a crevice:
+        ``rests``), else None. The one test of a resting palm, for a world's reset and ``mesh-info``."""
+        pose = self.pose_at(np.asarray(point) * self.cell, angle)
+        (placed,) = self.place_poses([pose], [b])
+        return placed if placed.contacts[0] and self.rests(pose) and self.resting(b) else None
+
+    def rest_at(self, b: int, patch: int, spots: int = SPOTS) -> tuple[np.ndarray, float] | None:
+        """Where hand ``b`` rests on ``patch`` (``put_down``; the hand is left there): the first of
+        its first ``spots`` points (``spots``: its middle first) and of ``HEADINGS`` quarter turns
+        at which it does, or None."""
+        for point in self.spots(patch)[:spots]:
+            for k in range(HEADINGS):
+                angle = 2 * np.pi * k / HEADINGS
+                if self.put_down(b, point, angle) is not None:
+                    return point, angle
+        return None
+
+    def first_rest(self, b: int, patches: Sequence[int]) -> tuple[np.ndarray, float] | None:
+        """The first place on ``patches`` where hand ``b`` rests (``rest_at``), and its heading."""
+        for patch in patches:
+            found = self.rest_at(b, int(patch))
+            if found is not None:
+                return found
+        return None
+
+    def spots(self, patch: int) -> np.ndarray:
+        """``[k, 3]`` points of ``patch`` (cells) to put a hand down at: its middle, then up to
+        ``SPOTS - 1`` of its faces' centres, each the farthest from those before (a small object's
+        few patches are more than their middles)."""
+        obj = self.obj
+        centres = obj.mesh.triangles_center[obj.face_patch == patch]
+        chosen = [obj.centres[patch]]
+        if len(centres):
+            far = np.linalg.norm(centres - chosen[0], axis=1)
+            while len(chosen) < min(SPOTS, len(centres) + 1):
+                chosen.append(centres[int(far.argmax())])
+                far = np.minimum(far, np.linalg.norm(centres - chosen[-1], axis=1))
+        return np.array(chosen)
 
     def _square_at(self, point: np.ndarray) -> int | None:
         _, dist, tri = self._index.closest(np.asarray(point, dtype=np.float64)[None])

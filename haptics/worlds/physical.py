@@ -19,7 +19,7 @@ from haptics.objects.patches import PatchedMesh
 from haptics.physics.hands import Outcome, PhysicalHands, PhysicsConfig, PhysicsStats
 from haptics.physics.kinds import physical_hands
 from haptics.physics.placement import Placement
-from haptics.physics.surface import SurfaceHands
+from haptics.physics.surface import HEADINGS, SPOTS, SurfaceHands
 from haptics.rules import actions as act
 from haptics.rules.hands import rules_for
 from haptics.rules.table import compile_rules
@@ -39,9 +39,26 @@ PLACE_TRIES = 20
 dead ends in a row (placements from which no action was allowed) before giving up on the object."""
 
 
+FITS_CELLS = 4.0
+"""A size, in cells (20 cm across), suggested to a user whose object the palm rests nowhere on."""
+
+
 class NowhereToRest(BadObject):
     """The hand finds no place on the object where it rests and can act (a user error: another
     scale may do)."""
+
+
+def nowhere_message(obj: PatchedMesh) -> str:
+    """Why a hand cannot be put down on ``obj``, and what would work."""
+    cm = " x ".join(f"{5 * e:.3g}" for e in obj.size)
+    largest = max(obj.size)
+    times = max(2.0, float(np.ceil(FITS_CELLS / largest)))
+    scale = "" if obj.cells_per_unit is None else f": --scale {times * obj.cells_per_unit:.3g}"
+    return (
+        f"the {obj.name} object ({cm} cm): the palm rests on none of its {obj.n_locations} patches (at "
+        f"{SPOTS} spots each, {HEADINGS} headings; its pad is 4.5 cm square); a larger size may give it room, e.g. "
+        f"{times:g} times as large{scale}"
+    )
 
 
 def world_frame_bits(frame: str) -> int:
@@ -165,19 +182,24 @@ class CurvedWorld(_Physical, HandsWorld):
                     f"the {obj.name} object: the hand was allowed no action at {PLACE_TRIES} placements in a row; "
                     "try another --scale"
                 )
+            placed = None
             for attempt in range(PLACE_TRIES):
                 if start == "rl" and attempt == 0:
                     patch, angle = obj.start, 0.0
                 else:
                     rng = rngs[b] if rngs is not None else np.random.default_rng(attempt)
                     patch, angle = int(rng.integers(obj.n_locations)), float(rng.uniform(0, 2 * np.pi))
-                pose = hands.pose_at(obj.centres[patch] * hands.cell, angle)
-                (placed,) = hands.place_poses([pose], [b])
-                if placed.contacts[0] and hands.rests(pose) and hands.resting(b):
+                placed = hands.put_down(b, obj.centres[patch], angle)
+                if placed is not None:
                     break
                 hands.stats.placements_refused += 1
-            else:
-                raise NowhereToRest(f"the {obj.name} object: the palm rests on none of {PLACE_TRIES} patches tried")
+            else:  # a few patches rest, none of those drawn: every patch in turn, in a random order
+                rng = rngs[b] if rngs is not None else np.random.default_rng(0)
+                found = hands.first_rest(b, rng.permutation(obj.n_locations))
+                if found is None:
+                    raise NowhereToRest(nowhere_message(obj))
+                placed = hands.put_down(b, *found)
+                patch = obj.patch_at(found[0])
             self._location[b] = placed.location if placed.location is not None else patch
 
 

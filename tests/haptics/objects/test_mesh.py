@@ -127,17 +127,11 @@ def broken(tmp_path, kind):
         v[0, 0] = np.nan
         trimesh.Trimesh(v, box.faces, process=False).export(path)
         return path, "NaN"
-    if kind == "pieces":
-        a = trimesh.creation.icosphere(subdivisions=2, radius=0.05)
-        b = a.copy()
-        b.apply_translation((0.2, 0.0, 0.0))
-        trimesh.util.concatenate([a, b]).export(path)
-        return path, "2 separate objects"
     if kind == "small_sphere":
-        trimesh.creation.icosphere(subdivisions=2, radius=0.01).export(path)
+        trimesh.creation.icosphere(subdivisions=2, radius=0.008).export(path)
         return path, "too small"
     if kind == "small":
-        trimesh.creation.box(extents=(0.05, 0.05, 0.01)).export(path)
+        trimesh.creation.box(extents=(0.05, 0.05, 0.004)).export(path)  # a 4 mm sheet
         return path, "too small"
     if kind == "garbage":
         path.write_bytes(b"\x00\x01 not a mesh")
@@ -145,7 +139,7 @@ def broken(tmp_path, kind):
     raise AssertionError(kind)
 
 
-KINDS = ["empty", "nan", "pieces", "small", "small_sphere", "garbage"]
+KINDS = ["empty", "nan", "small", "small_sphere", "garbage"]
 """What no repair can mend (the defects repair mends are in test_repair.py)."""
 
 

@@ -296,3 +296,59 @@ def test_a_curved_world_refuses_placements_in_a_groove_narrower_than_the_palm():
         assert not on_a_wall and hands.contacts[0, 0] == 1 and hands.resting(0)
     s = world.stats
     assert s.placements_refused > 0 and s.placements == 30 + s.placements_refused
+
+
+@pytest.mark.mujoco
+def test_mesh_info_counts_the_places_a_world_puts_the_palm_down(monkeypatch):
+    """``mesh-info``'s resting patches are the world's: the groove's walls (where, by the block's
+    geometry, the palm cannot lie) are none of them, and a world that draws no resting patch at
+    random puts the hand on one of them rather than give up."""
+    from haptics.objects.patches import PatchedMesh
+    from haptics.worlds import physical
+    from studies.describe import _resting_patches
+
+    mesh, parts = v_block()
+    obj = PatchedMesh(mesh, "v-block", parts=parts)
+    world = CurvedWorld(obj, [np.zeros(0, dtype=np.int64)])
+    hands = world.hands
+    found = {p: hands.rest_at(0, p) for p in range(obj.n_locations)}
+    resting = [p for p, f in found.items() if f is not None]
+
+    def on_lower_wall(point):  # at most 0.42 cells wide there: the palm on one wall meets the other
+        x, y, z = point
+        return abs(abs(x - 2) - 0.3 * (z - 1)) < 0.01 and 1.1 < z < 1.7 and 0.3 < y < 2.7
+
+    assert any(on_lower_wall(c) for c in obj.centres)
+    assert not any(on_lower_wall(f[0]) for f in found.values() if f is not None)
+    assert len(resting) > obj.n_locations // 2
+    middles = [p for p in range(obj.n_locations) if hands.rest_at(0, p, spots=1) is not None]
+    assert set(middles) <= set(resting) and _resting_patches(obj) == (len(middles), obj.n_locations)
+    monkeypatch.setattr(physical, "PLACE_TRIES", 1)  # one draw: the groove's walls often fail it
+    rngs = [np.random.default_rng(3)]
+    for _ in range(20):
+        world.reset("random", rngs)
+        assert hands.contacts[0, 0] == 1 and hands.resting(0)
+    assert world.stats.placements_refused > 0
+
+
+@pytest.mark.mujoco
+def test_mesh_info_and_explore_refuse_an_object_nowhere_to_rest_alike(monkeypatch):
+    """With no lift allowed at all, the palm rests nowhere: both say so in the same words, with
+    what would work."""
+    import trimesh
+
+    from haptics.objects.patches import PatchedMesh
+    from haptics.physics import surface
+    from haptics.worlds.physical import NowhereToRest
+    from studies.describe import _resting_patches
+
+    ball = PatchedMesh(trimesh.creation.icosphere(subdivisions=3, radius=1.0), "ball")  # 13 patches
+    monkeypatch.setattr(surface, "MAX_LIFT", 0.0)
+    with pytest.raises(NowhereToRest) as described:
+        _resting_patches(ball)
+    world = CurvedWorld(ball, [np.zeros(0, dtype=np.int64)])
+    with pytest.raises(NowhereToRest) as explored:
+        world.reset("random", [np.random.default_rng(0)])
+    assert str(described.value) == str(explored.value)
+    assert "rests on none of its 13 patches (at 5 spots each, 4 headings" in str(explored.value)
+    assert "times as large" in str(explored.value)
