@@ -452,7 +452,7 @@ def cmd_mesh_info(args: argparse.Namespace) -> int:
 
     from haptics.objects.landmarks import draw_landmarks
     from haptics.objects.mesh import read_mesh
-    from haptics.physics.surface import HEADINGS
+    from haptics.physics.surface import HEADINGS, SPOTS
     from studies.describe import describe_read
 
     png = check_writable(args.png, "picture (--png)") if args.png is not None else None
@@ -485,9 +485,10 @@ def cmd_mesh_info(args: argparse.Namespace) -> int:
         print(f"  collision: {report.collision}")
         print(f"  locations: {report.locations} surface patches of about one cell")
         tried = " of them" if report.rest_tried == report.locations else f" of {report.rest_tried} tried"
+        where = "at their middles" if report.rest_middles else f"at one of {SPOTS} spots each, none at a middle"
         print(
-            f"  the palm rests on {report.reachable_locations}{tried} (put down there in MuJoCo at up to "
-            f"{HEADINGS} headings: the test explore uses)"
+            f"  the palm rests on {report.reachable_locations}{tried} ({where}, at up to {HEADINGS} headings, "
+            "put down in MuJoCo: the test explore uses)"
         )
         note_ = f"; {report.symmetry_note}" if report.symmetry_note else ""
         print(f"  symmetries (axis-aligned proper rotations): {report.symmetries}{note_}")

@@ -94,6 +94,9 @@ class MeshReport:
     rest_tried: int = 0
     """Patches the palm was put down on to count ``reachable_locations`` (curved objects: all, or
     an even sample of ``REST_SAMPLE`` when there are more)."""
+    rest_middles: bool = True
+    """The count is of patches on whose middle the palm rests (else, where it rests anywhere on
+    them: on none of their middles)."""
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -134,7 +137,7 @@ def describe_read(read: MeshRead) -> MeshReport:
     if isinstance(obj, PatchedMesh):
         parts = obj.collision_parts()
         sym = obj.symmetry()
-        resting, tried = _resting_patches(obj)
+        resting, tried, middles = _resting_patches(obj)
         note = "a sphere: without landmarks every patch is one orbit" if sym.sphere else ""
         if not sym.sphere and sym.kept < sym.mesh_rotations:
             note = f"{sym.kept} of them map the patches onto themselves (the ceiling counts those)"
@@ -147,6 +150,7 @@ def describe_read(read: MeshRead) -> MeshReport:
             parts=len(parts.parts),
             reachable_locations=resting,
             rest_tried=tried,
+            rest_middles=middles,
             states=None,
             symmetries=sym.mesh_rotations,
             symmetry_note=note,
@@ -174,16 +178,19 @@ the patches' numbers); an object with more is sampled. Each try settles the phys
 25 ms, the more the more parts)."""
 
 
-def _resting_patches(obj) -> tuple[int, int]:
-    """``(resting, tried)``: of up to ``REST_SAMPLE`` patches, those on whose middle a palm put
-    down rests, at one of four headings: the test of a world's reset (``SurfaceHands.rest_at``),
-    where it draws a patch at random. Where none of them does, every patch is searched as a world
-    searches it before it gives up (every spot of each): an object is refused, as the world would
-    refuse it, only if the palm rests nowhere on it."""
+def _resting_patches(obj) -> tuple[int, int, bool]:
+    """``(resting, tried, middles)``: of up to ``REST_SAMPLE`` patches, those on whose middle a palm
+    put down rests, at one of four headings (``middles``): the test of a world's reset
+    (``SurfaceHands.rest_at``), where it draws a patch at random. Where none of their middles does,
+    the patches on which it rests anywhere (every spot of each), as a world searches before it
+    gives up (``middles`` False); none at all: the object is refused, as the world would refuse it."""
     hands = SurfaceHands(obj, [[]])
     n = obj.n_locations
     tried = np.unique(np.linspace(0, n - 1, min(n, REST_SAMPLE)).round().astype(int))
     resting = sum(hands.rest_at(0, int(p), spots=1) is not None for p in tried)
-    if resting == 0 and hands.first_rest(0, np.arange(n)) is None:
+    if resting:
+        return resting, len(tried), True
+    resting = sum(hands.rest_at(0, int(p)) is not None for p in tried)
+    if resting == 0 and hands.first_rest(0, np.setdiff1d(np.arange(n), tried)) is None:
         raise NowhereToRest(nowhere_message(obj))
-    return resting, len(tried)
+    return resting, len(tried), False

@@ -42,6 +42,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from haptics.objects.box import BadObject
+from haptics.objects.formats import plural
 from haptics.objects.pieces import JOIN_GAP, Piece, describe_left_out, objects
 from haptics.objects.remesh import REMESH_STEP, outwards, thickened, whole
 
@@ -237,7 +238,7 @@ def _without_cavities(solid: trimesh.Trimesh, steps: list[Step]) -> trimesh.Trim
     if len(shells) == 1:
         return solid
     outer = max(shells, key=lambda s: abs(s.volume))
-    steps.append(Step("fill cavities", f"{len(shells) - 1} inner shells dropped (cavities no hand reaches)"))
+    steps.append(Step("fill cavities", f"{plural(len(shells) - 1, 'inner shell')} dropped (cavities no hand reaches)"))
     return outwards(outer)
 
 

@@ -322,7 +322,7 @@ def test_mesh_info_counts_the_places_a_world_puts_the_palm_down(monkeypatch):
     assert not any(on_lower_wall(f[0]) for f in found.values() if f is not None)
     assert len(resting) > obj.n_locations // 2
     middles = [p for p in range(obj.n_locations) if hands.rest_at(0, p, spots=1) is not None]
-    assert set(middles) <= set(resting) and _resting_patches(obj) == (len(middles), obj.n_locations)
+    assert set(middles) <= set(resting) and _resting_patches(obj) == (len(middles), obj.n_locations, True)
     monkeypatch.setattr(physical, "PLACE_TRIES", 1)  # one draw: the groove's walls often fail it
     rngs = [np.random.default_rng(3)]
     for _ in range(20):
