@@ -76,14 +76,15 @@ def read_recording(path: Path) -> dict:
             if index is not None:
                 values = np.array([v[0] for v in batch.column("Scalars:scalars").to_pylist()], dtype=np.float64)
                 series.setdefault(entity, []).append((index[0], index[1], values))
-        for component in ("Tensor:data", "Image:buffer"):
+        for component, fmt in (("DepthImage:buffer", "DepthImage:format"), ("Image:buffer", None)):
             if component in names and entity in ("/msom/hit_map", "/msom/unit_location"):
                 index = _index_of(batch, ("step",))
                 rows = batch.column(component).to_pylist()
+                formats = batch.column(fmt).to_pylist() if fmt in names else [None] * len(rows)
                 for k, row in enumerate(rows):
                     step = int(index[1][k]) if index else -1
                     if entity not in latest or step >= latest[entity][0]:
-                        latest[entity] = (step, row)
+                        latest[entity] = (step, row, formats[k])
     out = {"command": command, "series": {}, "hit_map": None, "unit_location": None, "scene": scene}
     for entity, parts in series.items():
         timeline = parts[0][0]
@@ -91,9 +92,11 @@ def read_recording(path: Path) -> dict:
         y = np.concatenate([p[2] for p in parts])
         order = np.argsort(x, kind="stable")
         out["series"][entity.lstrip("/")] = (timeline, x[order], y[order])
-    if "/msom/hit_map" in latest:
-        tensor = latest["/msom/hit_map"][1][0]
-        out["hit_map"] = np.asarray(tensor["buffer"], dtype=np.float64).reshape(tensor["shape"])
+    if "/msom/hit_map" in latest:  # a float32 image, a row per location: back to [units, locations]
+        _, buffer, fmt = latest["/msom/hit_map"]
+        fmt = fmt[0] if isinstance(fmt, list) else fmt
+        pixels = np.frombuffer(bytes(buffer[0]), dtype=np.float32).reshape(fmt["height"], fmt["width"])
+        out["hit_map"] = pixels.T.astype(np.float64)
     if "/msom/unit_location" in latest:
         pixels = np.asarray(latest["/msom/unit_location"][1][0], dtype=np.uint8)
         side = math.isqrt(len(pixels) // 3)

@@ -14,16 +14,22 @@ at a time, so that recording costs little. Entity paths (documented in the READM
                                     pad boxes, posed over time (physics: along every motion)
     world/contacts, world/contacts/forces
                                     pad contacts with the object and the force on the hand
-    world/location                  the ground-truth square under the hand
+    world/object/faces              the faces' names, in their colours (static)
+    world/eye                       the close view's camera, posed outside the palm at every pose
+    world/location(/outline)        the ground-truth square under the hand: centre, outline
     slip/events                     a text log line per attempt: action, outcome, slip event
     slip/<channel>                  what the slip discretiser integrated, per executed action
                                     (``SLIP_CHANNELS``: pad travel in cells, turns in radians)
     input/x                         the input vector x(t), one pixel per component (white: 1)
-    msom/activity, msom/winner      the MSOM pattern as a side x side image, the winning unit
-    msom/hit_map                    hits per (unit, location), every ``snapshot_every`` steps
-    msom/unit_location              each unit's most probable location, coloured by face
+    msom/activity, msom/winner      the MSOM pattern as a side x side image, the winning unit (a ring)
+    msom/hit_map(/locations)        hits per (location, unit) as an image with its range, the rows'
+                                    names; at the first step, every ``snapshot_every`` steps, the end
+    msom/unit_location(/legend)     each unit's most probable location, coloured by face; the legend
     metrics/p_max/*, metrics/d_geodesic/*
-                                    sliding-window means (recorded hand, mean over seeds, chance)
+                                    sliding-window means (recorded hand, mean over seeds, chance;
+                                    ``*_heldout`` in the held-out phase)
+    identify/belief/<object>, identify/tries
+                                    the recorded trial's belief after each try, and the tries
     reach/attempts/*, reach/reward/*
                                     per epoch: model and baseline medians over seeds, the optimum
 
@@ -46,7 +52,7 @@ from haptics.files import BadOutputPath, check_writable
 from haptics.objects.box import FACES
 from haptics.objects.patches import PatchedMesh
 from haptics.physics.hands import PhysicalHands
-from haptics.recording.layout import blueprint
+from haptics.recording.layout import Scene, application_id, blueprint, hit_map_stretch, layout_for
 from haptics.rules.actions import ARTICULATED
 from haptics.versions import versions
 
@@ -64,6 +70,35 @@ PADS = ("palm", "finger")
 """The hand's pads, as the recording names them (the palm-only hand: the palm alone)."""
 SLIP_CHANNELS = ("palm_forward", "palm_left", "palm_yaw", "finger_forward", "finger_left", "hinge")
 """What the slip discretiser integrates over a motion: pad travel in cells, turns in radians."""
+SERIES_COLOURS = {
+    "hand": (230, 159, 0),
+    "mean": (86, 180, 233),
+    "chance": (160, 160, 160),
+    "hand, held-out": (204, 121, 167),
+    "mean, held-out": (0, 114, 178),
+    "model": (86, 180, 233),
+    "baseline": (213, 94, 0),
+    "optimum": (160, 160, 160),
+    "palm_forward": (230, 159, 0),
+    "palm_left": (86, 180, 233),
+    "palm_yaw": (0, 158, 115),
+    "finger_forward": (240, 228, 66),
+    "finger_left": (204, 121, 167),
+    "hinge": (213, 94, 0),
+    "agrees": (0, 158, 115),
+}
+"""One colour per curve name, the same in every panel (Okabe and Ito's colour-blind-safe set)."""
+OBJECT_COLOURS = (
+    (230, 159, 0), (86, 180, 233), (0, 158, 115), (240, 228, 66), (0, 114, 178), (213, 94, 0),
+    (204, 121, 167), (255, 255, 255), (150, 75, 0), (160, 160, 160), (120, 60, 200), (255, 120, 120),
+)  # fmt: skip
+"""Colours of the objects' belief curves, in the order of the objects (then again, dashed)."""
+LANDMARK = (250, 170, 30)
+CONTACT = (255, 40, 40)
+TRUE_LOCATION = (255, 255, 255)
+GREY = (220, 220, 220)
+EYE_DISTANCE = 0.2
+"""How far (m) the close view's camera stands off the palm, outwards and a little aside."""
 
 
 class BadRecordingPath(BadOutputPath):
@@ -79,6 +114,29 @@ def check_path(path: Path) -> Path:
         return check_writable(path, "recording")
     except BadOutputPath as e:
         raise BadRecordingPath(str(e)) from e
+
+
+def _eye(palm: np.ndarray, palm_xyzw: np.ndarray, axis: int, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Poses ``[k, 3]``, ``[k, 4]`` (xyzw) of a camera (x right, y down, z forward) that looks at
+    the palm from ``EYE_DISTANCE`` outside it: along the palm's thin axis, on the side away from
+    the object's centre, and a little aside, so that the pads and what is under them show."""
+    from scipy.spatial.transform import Rotation
+
+    rot = Rotation.from_quat(palm_xyzw).as_matrix()  # [k, 3, 3]
+    normal = rot[:, :, axis]
+    normal *= np.where(((palm - centre) * normal).sum(axis=1) < 0, -1.0, 1.0)[:, None]
+    up = np.where(np.abs(normal[:, 2:3]) > 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[0.0, 0.0, 1.0]]))
+    aside = np.cross(normal, up)
+    aside /= np.linalg.norm(aside, axis=1, keepdims=True)
+    above = np.cross(aside, normal)  # normal, aside, above: orthonormal
+    eye = palm + EYE_DISTANCE * (0.8 * normal + 0.45 * aside + 0.3 * above)
+    forward = palm - eye
+    forward /= np.linalg.norm(forward, axis=1, keepdims=True)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right, axis=1, keepdims=True)
+    down = np.cross(forward, right)
+    camera = np.stack([right, down, forward], axis=2)  # columns: the camera's axes in the world
+    return eye, Rotation.from_matrix(camera).as_quat()
 
 
 def _xyzw(wxyz: np.ndarray) -> np.ndarray:
@@ -137,12 +195,9 @@ class Recorder:
         self.flush_every = flush_every
         self.snapshot_every = snapshot_every
         self.window = window
-        self.rec = rr.RecordingStream("haptic-exploration", recording_id=str(uuid.uuid4()), send_properties=True)
-        self.rec.save(str(self.path), default_blueprint=blueprint(command))  # a new file: never mixed with another
-        self.rec.send_recording_name(f"haptics {command}")
-        flat = {k: (v if isinstance(v, int | float | str | bool) else json.dumps(v)) for k, v in properties.items()}
-        self.rec.send_property("run", rr.AnyValues(command=command, **flat))
-        self.rec.send_property("versions", rr.AnyValues(**{k: v or "not installed" for k, v in versions().items()}))
+        self.properties = properties
+        self.rec = None  # opened with its layout once the object is known (``_open``)
+        self.layout = None
         self.world = None
         self.hands = None
         self._motions = False
@@ -153,6 +208,31 @@ class Recorder:
         self._d: list[np.ndarray] = []
         self._steps_done = 0
         self._closed = False
+
+    def _open(self, scene: Scene, curved: bool = False) -> None:
+        """Start the file on the layout of this command for an object ``scene`` (its own
+        application id: the viewer keeps a layout per application, so that no recording opens on
+        another's)."""
+        if self.rec is not None:
+            return
+        self.layout = layout_for(self.command, curved)
+        self.rec = rr.RecordingStream(application_id(self.layout), recording_id=str(uuid.uuid4()), send_properties=True)
+        self.rec.save(str(self.path), default_blueprint=blueprint(self.layout, scene))  # a new file: never mixed
+        self.rec.send_recording_name(f"haptics {self.command}")
+        props = self.properties
+        flat = {k: (v if isinstance(v, int | float | str | bool) else json.dumps(v)) for k, v in props.items()}
+        self.rec.send_property("run", rr.AnyValues(command=self.command, **flat))
+        self.rec.send_property("versions", rr.AnyValues(**{k: v or "not installed" for k, v in versions().items()}))
+        self._styled: set[str] = set()
+
+    def _style(self, path: str) -> None:
+        """The curve at ``path`` drawn in its name's colour (``SERIES_COLOURS``), once."""
+        if path in self._styled:
+            return
+        self._styled.add(path)
+        name = path.rsplit("/", 1)[1].replace("_heldout", ", held-out")
+        if name in SERIES_COLOURS:
+            self.rec.log(path, rr.SeriesLines(colors=[SERIES_COLOURS[name]], names=[name], widths=[1.5]), static=True)
 
     # -- the world ---------------------------------------------------------------------------
 
@@ -177,55 +257,80 @@ class Recorder:
         self._static_scene(obj, landmarks)
 
     def _static_scene(self, obj, landmarks) -> None:
-        rec, cell = self.rec, self.hands.cell
+        cell = self.hands.cell
         vertices, faces = self.hands.object_mesh(0)
+        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+        centre = tuple(float(c) for c in (lo + hi) / 2)
+        self._scene = Scene(centre, float((hi - lo).max()), int(obj.n_locations), self._physics and self._motions)
+        self._open(self._scene, isinstance(obj, PatchedMesh))
+        rec = self.rec
         rec.log(
             "world/object",
-            rr.Mesh3D(vertex_positions=vertices, triangle_indices=faces, albedo_factor=(0.75, 0.75, 0.78, 0.6)),
+            rr.Mesh3D(vertex_positions=vertices, triangle_indices=faces, albedo_factor=(0.72, 0.72, 0.76, 1.0)),
             static=True,
         )
         if isinstance(obj, PatchedMesh):
             self._patches(obj, landmarks, cell)
         else:
             self._squares(obj, landmarks, cell)
+        self._object_centre = (lo + hi) / 2
+        normals = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
+        names = ["+x", "-x", "+y", "-y", "+z", "-z"]
+        rec.log(  # the faces named where the outlines' colours are: a legend on the object
+            "world/object/faces",
+            rr.Points3D(
+                self._object_centre + normals * ((hi - lo) / 2 + 0.012),
+                radii=0.003,
+                colors=[FACE_COLOURS[f] for f in names],
+                labels=[f"face {f}" for f in names],
+                show_labels=True,
+            ),
+            static=True,
+        )
+        if not self._motions:  # no hand is recorded (reach): none is drawn
+            return
         halves = self.hands.pad_half_sizes  # palm and finger, or the palm alone
-        for part, half, colour in zip(PADS, halves, ((90, 90, 95), (140, 140, 150)), strict=False):
-            rec.log(f"world/hand/{part}", rr.Boxes3D(half_sizes=[half], colors=colour, fill_mode="solid"), static=True)
+        self._palm_normal_axis = int(np.argmin(halves[0]))
+        for part, half, colour in zip(PADS, halves, ((60, 60, 70, 150), (110, 110, 125, 150)), strict=False):
+            rec.log(
+                f"world/hand/{part}",
+                rr.Boxes3D(half_sizes=[half], colors=[colour], fill_mode="solid", labels=[part], show_labels=False),
+                static=True,
+            )
+        rec.log("world/eye", rr.Pinhole(fov_y=0.9, aspect_ratio=1.6, image_plane_distance=0.02), static=True)
+        rec.log("world/contacts", rr.Points3D.from_fields(colors=[CONTACT], radii=[0.004]), static=True)
+        rec.log("world/contacts/forces", rr.Arrows3D.from_fields(colors=[CONTACT], radii=[0.0015]), static=True)
 
     def _squares(self, obj, landmarks, cell: float) -> None:
         rec = self.rec
         place = self.hands.placement
-        outlines = [place.rot @ _square_outline(obj, loc, cell).T for loc in obj.locations]
-        outlines = [(o + place.pos[:, None]).T for o in outlines]
+
+        def outline(loc, scale: float = 1.0, lift: float = 0.0) -> np.ndarray:
+            centre = np.array(loc.centre, dtype=np.float64) * cell / 2
+            local = _square_outline(obj, loc, cell)
+            normal = np.zeros(3)
+            normal[FACES.index(loc.face) // 2] = 1.0 if loc.face[0] == "+" else -1.0
+            local = centre + (local - centre) * scale + normal * lift
+            return local @ place.rot.T + place.pos
+
         rec.log(
             "world/object/squares",
-            rr.LineStrips3D(outlines, colors=[FACE_COLOURS[loc.face] for loc in obj.locations], radii=0.0006),
+            rr.LineStrips3D(
+                [outline(loc) for loc in obj.locations],
+                colors=[FACE_COLOURS[loc.face] for loc in obj.locations],
+                radii=0.0006,
+            ),
             static=True,
         )
-        if len(landmarks):
-            centres, halves = [], []
-            for j in landmarks:
-                loc = obj.locations[int(j)]
-                axis = FACES.index(loc.face) // 2
-                half = np.full(3, 0.45 * cell)
-                half[axis] = 0.0005
-                centres.append(np.array(loc.centre, dtype=np.float64) * cell / 2)
-                halves.append(half)
-            q = place.quat()  # w, x, y, z
-            rec.log(
-                "world/object/landmarks",
-                rr.Boxes3D(
-                    centers=[place.rot @ c + place.pos for c in centres],
-                    half_sizes=halves,
-                    quaternions=[rr.Quaternion(xyzw=[q[1], q[2], q[3], q[0]])] * len(centres),
-                    colors=(250, 170, 30),
-                    fill_mode="solid",
-                ),
-                static=True,
-            )
+        if len(landmarks):  # outlines inside the squares: they mark, and do not hide, the object
+            marks = [outline(obj.locations[int(j)], 0.7, 0.001) for j in landmarks]
+            rec.log("world/object/landmarks", rr.LineStrips3D(marks, colors=LANDMARK, radii=0.001), static=True)
+        self._outlines = [[outline(loc, 0.92, 0.002)] for loc in obj.locations]
         centres = np.array([loc.centre for loc in obj.locations], dtype=np.float64) * cell / 2
         self._centres = centres @ place.rot.T + place.pos
         self._face_of = [loc.face for loc in obj.locations]
+        starts = [k for k, loc in enumerate(obj.locations) if k == 0 or loc.face != obj.locations[k - 1].face]
+        self._row_names = (starts, [obj.locations[k].face for k in starts])  # a name per face: readable
 
     def _patches(self, obj, landmarks, cell: float) -> None:
         """A curved object's patch borders, coloured by the face each patch looks towards."""
@@ -240,13 +345,21 @@ class Recorder:
                 "world/object/landmarks",
                 rr.Points3D(
                     (obj.centres[np.asarray(landmarks, dtype=int)] * cell) @ place.rot.T + place.pos,
-                    colors=(250, 170, 30),
-                    radii=0.004,
+                    colors=LANDMARK,
+                    radii=0.005,
                 ),
                 static=True,
             )
+        normals = obj.normals @ place.rot.T
+        self._outlines = [[] for _ in range(obj.n_locations)]
+        for side in (0, 1):  # each border edge outlines the patches on both its sides
+            for p, edge in zip(obj.face_patch[pairs[border, side]], edges, strict=True):
+                self._outlines[p].append(edge + normals[p] * 0.002)
         self._centres = obj.centres * cell @ place.rot.T + place.pos
         self._face_of = list(obj.faces_of)
+        every = max(1, math.ceil(obj.n_locations / 8))
+        rows = list(range(0, obj.n_locations, every))
+        self._row_names = (rows, [f"patch {p}" for p in rows])
 
     def _buffer(self, name: str) -> _Columns:
         if name not in self._buffers:
@@ -306,20 +419,30 @@ class Recorder:
         time = self.sim_time if self._physics else None
         self._buffer("x").add(t, time, view.x[b].astype(np.float32))
         self._buffer("activity").add(t, time, view.pattern[b].astype(np.float32))
-        self._buffer("winner").add(t, time, float(view.winner[b]))
+        self._buffer("winner").add(t, time, int(view.winner[b]))
+        if not hasattr(self, "_side"):
+            self._side = math.isqrt(view.pattern.shape[1])
+            self._seeds = len(view.hit)
+            self._legends(self._side)
+            self.rec.send_blueprint(blueprint(self.layout, self._scene, self._side))  # framed for this learner
         self._buffer("location").add(t, time, int(view.location[b]))
         self._hits.append(np.array([view.hit[b], view.hit.mean()]))
         self._d.append(np.array([view.d_geodesic[b], view.d_geodesic.mean()]))
-        self._buffer("scores").add(t, time, None)
+        self._buffer("scores").add(t, time, view.phase)
         self._steps_done += 1
-        if (t + 1) % self.snapshot_every == 0:
+        if t == 0 or (t + 1) % self.snapshot_every == 0:
             self.snapshot(view.hit_map.counts[b], t)
         if self._steps_done % self.flush_every == 0:
             self.flush()
 
     def identify_objects(self, names) -> None:
-        """The objects of an identification, in the order of the beliefs to come."""
+        """The objects of an identification, in the order of the beliefs to come: each its own
+        colour (dashed past the palette's end)."""
         self._objects = [str(n) for n in names]
+        for k, obj in enumerate(self._objects):
+            colour = OBJECT_COLOURS[k % len(OBJECT_COLOURS)]
+            style = rr.SeriesLines(colors=[colour], names=[obj], widths=[2.0 if k < len(OBJECT_COLOURS) else 1.0])
+            self.rec.log(f"identify/belief/{obj}", style, static=True)
 
     def identify_step(self, step: int, belief: np.ndarray, tried: str) -> None:
         """``learning.identify.Observer``: one try of the recorded trial (hand ``self.hand``) and
@@ -337,16 +460,45 @@ class Recorder:
         self._chance = (p_max, d_geodesic)
 
     def snapshot(self, counts: np.ndarray, step: int) -> None:
-        """The hit map ``[units, locations]`` and the unit-location map, at ``step``."""
-        self.rec.set_time("step", sequence=step)
-        self.rec.log("msom/hit_map", rr.Tensor(counts, dim_names=["unit", "location"]))
+        """The hit map ``[units, locations]`` and the unit-location map, at ``step`` (and at the
+        simulated time, on physics): images with their colour scale and the locations named."""
+        rec = self.rec
+        rec.set_time("step", sequence=step)
+        if self._physics:
+            rec.set_time("sim_time", duration=self.sim_time)
+        hits = np.ascontiguousarray(counts.T, dtype=np.float32)  # a row per location, a column per unit
+        top = max(float(hits.max()), 1.0)
+        rec.log("msom/hit_map", rr.DepthImage(hits, meter=1.0, colormap="viridis", depth_range=[0.0, top]))
+        if not getattr(self, "_stretched", False):  # rows drawn taller: readable for any learner's units
+            rec.log("msom/hit_map", rr.Transform3D(scale=[1.0, hit_map_stretch(*hits.shape), 1.0]), static=True)
+            self._stretched = True
+        rows, names = self._row_names
+        rec.log(
+            "msom/hit_map/locations",
+            rr.Points2D([[-0.5, k + 0.5] for k in rows], radii=0.01, labels=names, show_labels=True, colors=GREY),
+        )
         side = math.isqrt(counts.shape[0])
         colours = np.array(
             [FACE_COLOURS[self._face_of[int(np.argmax(row))]] if row.sum() else NO_HITS for row in counts],
             dtype=np.uint8,
         ).reshape(side, side, 3)
-        self.rec.log("msom/unit_location", rr.Image(colours))
-        self.rec.reset_time()
+        rec.log("msom/unit_location", rr.Image(colours))
+        rec.reset_time()
+
+    def _legends(self, side: int) -> None:
+        """What the colours of the unit-location map mean, in a column beside it."""
+        faces = [*FACE_COLOURS, "none"]
+        self.rec.log(
+            "msom/unit_location/legend",
+            rr.Points2D(
+                [[side + 1.2, side * (k + 0.5) / len(faces)] for k in range(len(faces))],
+                radii=0.35,
+                colors=[*FACE_COLOURS.values(), (60, 60, 60)],
+                labels=faces,
+                show_labels=True,
+            ),
+            static=True,
+        )
 
     def reach_curves(
         self, attempts: np.ndarray, reward: np.ndarray, base_attempts: np.ndarray, base_reward: np.ndarray, optimum: int
@@ -363,6 +515,7 @@ class Recorder:
             "reach/reward/baseline": np.median(base_reward, axis=0),
         }
         for path, values in series.items():
+            self._style(path)
             self.rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=values))
 
     # -- sending -----------------------------------------------------------------------------
@@ -392,30 +545,34 @@ class Recorder:
         index = self._index(steps, times)
         if name == "pose":
             pos = np.array([r[0] for r in rows])
-            quat = _xyzw(np.array([r[1] for r in rows]))
+            wxyz = np.array([r[1] for r in rows])
+            quat = _xyzw(wxyz)
             for j, part in enumerate(PADS[: pos.shape[1]]):
                 cols = rr.Transform3D.columns(translation=pos[:, j], quaternion=quat[:, j])
                 rec.send_columns(f"world/hand/{part}", indexes=index, columns=cols)
+            eye, look = _eye(pos[:, 0], quat[:, 0], self._palm_normal_axis, self._object_centre)
+            cols = rr.Transform3D.columns(translation=eye, quaternion=look)
+            rec.send_columns("world/eye", indexes=index, columns=cols)
         elif name == "events":
             rec.send_columns("slip/events", indexes=index, columns=rr.TextLog.columns(text=rows))
         elif name == "slip":
             values = np.array(rows)
             for j, channel in enumerate(SLIP_CHANNELS):
+                self._style(f"slip/{channel}")
                 rec.send_columns(f"slip/{channel}", indexes=index, columns=rr.Scalars.columns(scalars=values[:, j]))
         elif name == "contacts":
             lengths = [len(r[0]) for r in rows]
             points = np.concatenate([r[0] for r in rows]).reshape(-1, 3)
             forces = np.concatenate([r[1] for r in rows]).reshape(-1, 3)
+            colours = np.tile(np.array(CONTACT, dtype=np.uint8), (len(points), 1))
+            radii = np.full(len(points), 0.004, dtype=np.float32)
             rec.send_columns(
                 "world/contacts",
                 indexes=index,
-                columns=rr.Points3D.columns(positions=points).partition(lengths),
+                columns=rr.Points3D.columns(positions=points, colors=colours, radii=radii).partition(lengths),
             )
-            rec.send_columns(
-                "world/contacts/forces",
-                indexes=index,
-                columns=rr.Arrows3D.columns(origins=points, vectors=forces * 0.1).partition(lengths),
-            )
+            cols = rr.Arrows3D.columns(origins=points, vectors=forces * 0.1, colors=colours, radii=radii * 0.4)
+            rec.send_columns("world/contacts/forces", indexes=index, columns=cols.partition(lengths))
         elif name == "x":
             values = (np.stack(rows) > 0.5).astype(np.uint8) * 255  # x(t) is 0/1: one pixel a component
             fmt = rr.components.ImageFormat(width=values.shape[1], height=1, color_model="L", channel_datatype="U8")
@@ -425,21 +582,44 @@ class Recorder:
             values = np.stack(rows)
             side = math.isqrt(values.shape[1])
             fmt = rr.components.ImageFormat(width=side, height=side, channel_datatype="F32")
+            ranges = np.stack([values.min(axis=1), np.maximum(values.max(axis=1), values.min(axis=1) + 1e-6)], axis=1)
             cols = rr.DepthImage.columns(
-                buffer=[v.tobytes() for v in values], format=[fmt] * len(rows), colormap=["viridis"] * len(rows)
+                buffer=[v.tobytes() for v in values],
+                format=[fmt] * len(rows),
+                colormap=["viridis"] * len(rows),
+                depth_range=ranges,
             )
             rec.send_columns("msom/activity", indexes=index, columns=cols)
-        elif name == "winner":
-            rec.send_columns("msom/winner", indexes=index, columns=rr.Scalars.columns(scalars=np.array(rows)))
-        elif name == "location":
-            cols = rr.Points3D.columns(positions=self._centres[np.array(rows)])
+        elif name == "winner":  # a ring on the activity image, at the winning unit
+            side = self._side
+            w = np.array(rows, dtype=np.int64)
+            at = np.stack([w % side + 0.5, w // side + 0.5], axis=1)
+            ring = np.tile(np.array([255, 60, 60], dtype=np.uint8), (len(w), 1))
+            cols = rr.Points2D.columns(positions=at, radii=np.full(len(w), 0.45), colors=ring)
+            rec.send_columns("msom/winner", indexes=index, columns=cols)
+        elif name == "location":  # the true square: its centre and its outline, over the surface
+            where = np.array(rows, dtype=np.int64)
+            cols = rr.Points3D.columns(
+                positions=self._centres[where],
+                colors=np.tile(np.array(TRUE_LOCATION, dtype=np.uint8), (len(where), 1)),
+                radii=np.full(len(where), 0.003, dtype=np.float32),
+            )
             rec.send_columns("world/location", indexes=index, columns=cols)
+            strips = [strip for k in where for strip in self._outlines[k]]
+            lengths = [len(self._outlines[k]) for k in where]
+            cols = rr.LineStrips3D.columns(
+                strips=strips,
+                colors=np.tile(np.array(TRUE_LOCATION, dtype=np.uint8), (len(strips), 1)),
+                radii=np.full(len(strips), 0.0015, dtype=np.float32),
+            )
+            rec.send_columns("world/location/outline", indexes=index, columns=cols.partition(lengths))
         elif name == "check":
             rec.send_columns("check/log", indexes=index, columns=rr.TextLog.columns(text=[r[0] for r in rows]))
             agree = np.array([float(r[1]) for r in rows])
+            self._style("check/agrees")
             rec.send_columns("check/agrees", indexes=index, columns=rr.Scalars.columns(scalars=agree))
         elif name == "scores":
-            self._send_scores(steps, index)
+            self._send_scores(steps, times, rows)
         elif name == "belief":
             values = np.stack(rows)
             for j, obj in enumerate(self._objects):
@@ -448,30 +628,41 @@ class Recorder:
         elif name == "tries":
             rec.send_columns("identify/tries", indexes=index, columns=rr.TextLog.columns(text=rows))
 
-    def _send_scores(self, steps: np.ndarray, index: list) -> None:
-        """Sliding-window means of P_max and D_geodesic over the last ``window`` steps."""
+    def _send_scores(self, steps: np.ndarray, times: np.ndarray, phases: list) -> None:
+        """Sliding-window means of P_max and D_geodesic over the last ``window`` steps: the held-out
+        phase's under names of their own (``hand, held-out``), so that where it starts shows; the
+        mean over seeds only where there are several."""
         hits, d = np.array(self._hits), np.array(self._d)
         first = len(hits) - len(steps)
+        held = np.array([p == "held-out" for p in phases])
+        whos = ("hand", "mean") if getattr(self, "_seeds", 1) > 1 else ("hand",)
         for name, values in (("p_max", hits), ("d_geodesic", d)):
             cum = np.vstack([np.zeros((1, 2)), np.cumsum(values, axis=0)])
             ends = np.arange(first + 1, len(values) + 1)
             starts = np.maximum(0, ends - self.window)
             means = (cum[ends] - cum[starts]) / (ends - starts)[:, None]
-            for j, who in enumerate(("hand", "mean")):
-                cols = rr.Scalars.columns(scalars=means[:, j])
-                self.rec.send_columns(f"metrics/{name}/{who}", indexes=index, columns=cols)
+            for phase, rows in (("", ~held), ("_heldout", held)):
+                if not rows.any():
+                    continue
+                sub = self._index(steps[rows], times[rows])
+                for j, who in enumerate(whos):
+                    self._style(f"metrics/{name}/{who}{phase}")
+                    cols = rr.Scalars.columns(scalars=means[rows, j])
+                    self.rec.send_columns(f"metrics/{name}/{who}{phase}", indexes=sub, columns=cols)
             chance = getattr(self, "_chance", None)
             if chance is not None:
                 level = np.full(len(steps), chance[0] if name == "p_max" else chance[1])
-                self.rec.send_columns(
-                    f"metrics/{name}/chance", indexes=index, columns=rr.Scalars.columns(scalars=level)
-                )
+                cols = rr.Scalars.columns(scalars=level)
+                self._style(f"metrics/{name}/chance")
+                self.rec.send_columns(f"metrics/{name}/chance", indexes=self._index(steps, times), columns=cols)
 
     def close(self) -> None:
         """Send what is buffered and close the file (its footer written: ``rerun rrd verify`` passes)."""
         if self._closed:
             return
         self._closed = True
+        if self.rec is None:  # stopped before the object was known: the file holds the run's facts
+            self._open(Scene((0.0, 0.0, 0.0), 0.2))
         try:
             self.flush()
         finally:

@@ -37,9 +37,10 @@ def rows_of(path: Path) -> tuple[dict[str, int], set[str]]:
     rows: dict[str, int] = collections.Counter()
     static = set()
     for ch in rc.RrdReader(str(path)).stream():
-        rows[ch.entity_path] += ch.num_rows
-        if ch.is_static:
+        if ch.is_static:  # geometry, styles and properties: once
             static.add(ch.entity_path)
+        else:
+            rows[ch.entity_path] += ch.num_rows
     return rows, static
 
 
@@ -58,18 +59,22 @@ def test_a_physics_exploration_records_every_channel(tmp_path, capsys):
     rows, static = rows_of(rrd)
     tried = json.loads(out.read_text())["physics"]["actions"]
     allowed = steps + held  # one allowed action per step, with one seed
-    for entity in ("/input/x", "/msom/activity", "/msom/winner", "/world/location", "/metrics/p_max/hand"):
+    for entity in ("/input/x", "/msom/activity", "/msom/winner", "/world/location", "/world/location/outline"):
         assert rows[entity] == allowed, entity
+    assert rows["/world/eye"] == rows["/world/hand/palm"]  # the close view's camera at every pose
+    # the curves (and their static style): the held-out phase under names of its own
+    assert rows["/metrics/p_max/hand"] == steps and rows["/metrics/p_max/hand_heldout"] == held
+    assert "/metrics/p_max/mean" not in rows  # one seed: the mean is the hand's own curve
     for channel in ("palm_forward", "palm_yaw", "finger_left", "hinge"):
         assert rows[f"/slip/{channel}"] == allowed
     assert rows["/slip/events"] == tried  # every attempt, refused ones included
     assert rows["/world/contacts"] == rows["/world/contacts/forces"] == allowed
     assert rows["/world/hand/palm"] > tried  # several poses along every motion (and the static box)
     assert {"/world/object", "/world/object/squares", "/world/object/landmarks"} <= static
-    assert rows["/msom/hit_map"] == rows["/msom/unit_location"] == 1  # the final one (snapshots every 500)
+    assert rows["/msom/hit_map"] == rows["/msom/unit_location"] == 2  # the first step and the end (every 500)
     reader = rc.RrdReader(str(rrd))
-    assert len(reader.recordings()) == 1 and len(reader.blueprints()) == 1
-    assert rows["/__properties/run"] == rows["/__properties/versions"] == 1
+    assert len(reader.recordings()) == 1 and len(reader.blueprints()) >= 1  # framed again once the learner is known
+    assert {"/__properties/run", "/__properties/versions"} <= static
 
 
 def test_the_recorded_hand_lies_over_the_square_the_world_reports(tmp_path):
@@ -107,9 +112,9 @@ def test_quaternions_are_reordered_for_rerun():
 def test_reference_reach_and_check_physics_recordings(tmp_path):
     ref = tmp_path / "ref.rrd"
     assert main(["explore", "--steps", "30", "--heldout-steps", "0", "--seeds", "3", "--record", str(ref)]) == 0
-    rows, _ = rows_of(ref)
+    rows, static = rows_of(ref)
     assert rows["/msom/activity"] == 30 and rows["/metrics/p_max/mean"] == 30
-    assert rows["/world/hand/palm"] == 30 + 1  # the nominal pose of each step, and the static box
+    assert rows["/world/hand/palm"] == 30 and "/world/hand/palm" in static  # each step's pose; the box
     assert "/slip/events" not in rows  # a table world has no motions to log
 
     reach = tmp_path / "reach.rrd"
