@@ -15,8 +15,10 @@ view, named after the view), and prints each path.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -43,6 +45,7 @@ def snapshot(path: Path, out: Path, at: list[int] | None, timeline: str, size: s
         stdin=subprocess.DEVNULL,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
+        start_new_session=True,  # ``rerun`` starts the viewer as a child: stop the whole group
     )
     written: list[Path] = []
     try:
@@ -77,13 +80,22 @@ def snapshot(path: Path, out: Path, at: list[int] | None, timeline: str, size: s
                 client.save_screenshot(str(file), view_id=view_id)
                 written.append(file)
     finally:
-        if viewer.poll() is None:
-            viewer.terminate()
-            try:
-                viewer.wait(10)
-            except subprocess.TimeoutExpired:
-                viewer.kill()
+        _stop(viewer)
     return written
+
+
+def _stop(viewer: subprocess.Popen) -> None:
+    """End the viewer and every process it started."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        try:
+            os.killpg(viewer.pid, sig)
+        except ProcessLookupError:
+            return
+        try:
+            viewer.wait(10)
+            return
+        except subprocess.TimeoutExpired:
+            continue
 
 
 def _loaded(client, timeout: float = 60.0):

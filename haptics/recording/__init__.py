@@ -4,7 +4,8 @@ neither, its layout in the viewer, and recordings read back and drawn as a PNG."
 from haptics.recording.layout import blueprint
 from haptics.recording.plot import plot_recording
 from haptics.recording.readback import read_recording
-from haptics.recording.recorder import FACE_COLOURS, SLIP_CHANNELS, BadRecordingPath, Recorder, check_path
+from haptics.recording.recorder import SLIP_CHANNELS, BadRecordingPath, Recorder, check_path
+from haptics.recording.scene import FACE_COLOURS
 
 __all__ = [
     "FACE_COLOURS",

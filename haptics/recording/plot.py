@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from haptics.recording.readback import read_recording
-from haptics.recording.recorder import FACE_COLOURS, BadRecordingPath
+from haptics.recording.recorder import BadRecordingPath
+from haptics.recording.scene import FACE_COLOURS
 
 
 def _rotation(xyzw: np.ndarray) -> np.ndarray:

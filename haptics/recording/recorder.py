@@ -49,25 +49,24 @@ import numpy as np
 import rerun as rr
 
 from haptics.files import BadOutputPath, check_writable
-from haptics.objects.box import FACES
 from haptics.objects.patches import PatchedMesh
 from haptics.physics.hands import PhysicalHands
 from haptics.recording.layout import Scene, application_id, blueprint, hit_map_stretch, layout_for
+from haptics.recording.scene import (
+    CONTACT,
+    FACE_COLOURS,
+    PADS,
+    TRUE_LOCATION,
+    Drawn,
+    draw_world,
+    eye_poses,
+    object_scene,
+    xyzw,
+)
 from haptics.rules.actions import ARTICULATED
 from haptics.versions import versions
 
-FACE_COLOURS = {
-    "+x": (230, 75, 60),
-    "-x": (120, 35, 30),
-    "+y": (80, 180, 80),
-    "-y": (30, 90, 40),
-    "+z": (70, 130, 230),
-    "-z": (30, 50, 120),
-}
-"""Colour of each face in the unit-location map (light: + faces, dark: - faces)."""
 NO_HITS = (0, 0, 0)
-PADS = ("palm", "finger")
-"""The hand's pads, as the recording names them (the palm-only hand: the palm alone)."""
 SLIP_CHANNELS = ("palm_forward", "palm_left", "palm_yaw", "finger_forward", "finger_left", "hinge")
 """What the slip discretiser integrates over a motion: pad travel in cells, turns in radians."""
 SERIES_COLOURS = {
@@ -93,12 +92,7 @@ OBJECT_COLOURS = (
     (204, 121, 167), (255, 255, 255), (150, 75, 0), (160, 160, 160), (120, 60, 200), (255, 120, 120),
 )  # fmt: skip
 """Colours of the objects' belief curves, in the order of the objects (then again, dashed)."""
-LANDMARK = (250, 170, 30)
-CONTACT = (255, 40, 40)
-TRUE_LOCATION = (255, 255, 255)
 GREY = (220, 220, 220)
-EYE_DISTANCE = 0.2
-"""How far (m) the close view's camera stands off the palm, outwards and a little aside."""
 
 
 class BadRecordingPath(BadOutputPath):
@@ -114,43 +108,6 @@ def check_path(path: Path) -> Path:
         return check_writable(path, "recording")
     except BadOutputPath as e:
         raise BadRecordingPath(str(e)) from e
-
-
-def _eye(palm: np.ndarray, palm_xyzw: np.ndarray, axis: int, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Poses ``[k, 3]``, ``[k, 4]`` (xyzw) of a camera (x right, y down, z forward) that looks at
-    the palm from ``EYE_DISTANCE`` outside it: along the palm's thin axis, on the side away from
-    the object's centre, and a little aside, so that the pads and what is under them show."""
-    from scipy.spatial.transform import Rotation
-
-    rot = Rotation.from_quat(palm_xyzw).as_matrix()  # [k, 3, 3]
-    normal = rot[:, :, axis]
-    normal *= np.where(((palm - centre) * normal).sum(axis=1) < 0, -1.0, 1.0)[:, None]
-    up = np.where(np.abs(normal[:, 2:3]) > 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[0.0, 0.0, 1.0]]))
-    aside = np.cross(normal, up)
-    aside /= np.linalg.norm(aside, axis=1, keepdims=True)
-    above = np.cross(aside, normal)  # normal, aside, above: orthonormal
-    eye = palm + EYE_DISTANCE * (0.8 * normal + 0.45 * aside + 0.3 * above)
-    forward = palm - eye
-    forward /= np.linalg.norm(forward, axis=1, keepdims=True)
-    right = np.cross(forward, up)
-    right /= np.linalg.norm(right, axis=1, keepdims=True)
-    down = np.cross(forward, right)
-    camera = np.stack([right, down, forward], axis=2)  # columns: the camera's axes in the world
-    return eye, Rotation.from_matrix(camera).as_quat()
-
-
-def _xyzw(wxyz: np.ndarray) -> np.ndarray:
-    """MuJoCo's (w, x, y, z) quaternions as rerun's (x, y, z, w)."""
-    return np.concatenate([wxyz[..., 1:], wxyz[..., :1]], axis=-1)
-
-
-def _square_outline(obj, loc, cell: float) -> np.ndarray:
-    """The four corners (and the first again) of a location square, in metres."""
-    centre = np.array(loc.centre, dtype=np.float64) * cell / 2
-    axis = FACES.index(loc.face) // 2
-    t1, t2 = [np.eye(3)[i] * cell / 2 for i in range(3) if i != axis]
-    corners = [centre - t1 - t2, centre + t1 - t2, centre + t1 + t2, centre - t1 + t2]
-    return np.array([*corners, corners[0]])
 
 
 class _Columns:
@@ -257,109 +214,9 @@ class Recorder:
         self._static_scene(obj, landmarks)
 
     def _static_scene(self, obj, landmarks) -> None:
-        cell = self.hands.cell
-        vertices, faces = self.hands.object_mesh(0)
-        lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-        centre = tuple(float(c) for c in (lo + hi) / 2)
-        self._scene = Scene(centre, float((hi - lo).max()), int(obj.n_locations), self._physics and self._motions)
-        self._open(self._scene, isinstance(obj, PatchedMesh))
-        rec = self.rec
-        rec.log(
-            "world/object",
-            rr.Mesh3D(vertex_positions=vertices, triangle_indices=faces, albedo_factor=(0.72, 0.72, 0.76, 1.0)),
-            static=True,
-        )
-        if isinstance(obj, PatchedMesh):
-            self._patches(obj, landmarks, cell)
-        else:
-            self._squares(obj, landmarks, cell)
-        self._object_centre = (lo + hi) / 2
-        normals = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
-        names = ["+x", "-x", "+y", "-y", "+z", "-z"]
-        rec.log(  # the faces named where the outlines' colours are: a legend on the object
-            "world/object/faces",
-            rr.Points3D(
-                self._object_centre + normals * ((hi - lo) / 2 + 0.012),
-                radii=0.003,
-                colors=[FACE_COLOURS[f] for f in names],
-                labels=[f"face {f}" for f in names],
-                show_labels=True,
-            ),
-            static=True,
-        )
-        if not self._motions:  # no hand is recorded (reach): none is drawn
-            return
-        halves = self.hands.pad_half_sizes  # palm and finger, or the palm alone
-        self._palm_normal_axis = int(np.argmin(halves[0]))
-        for part, half, colour in zip(PADS, halves, ((60, 60, 70, 150), (110, 110, 125, 150)), strict=False):
-            rec.log(
-                f"world/hand/{part}",
-                rr.Boxes3D(half_sizes=[half], colors=[colour], fill_mode="solid", labels=[part], show_labels=False),
-                static=True,
-            )
-        rec.log("world/eye", rr.Pinhole(fov_y=0.9, aspect_ratio=1.6, image_plane_distance=0.02), static=True)
-        rec.log("world/contacts", rr.Points3D.from_fields(colors=[CONTACT], radii=[0.004]), static=True)
-        rec.log("world/contacts/forces", rr.Arrows3D.from_fields(colors=[CONTACT], radii=[0.0015]), static=True)
-
-    def _squares(self, obj, landmarks, cell: float) -> None:
-        rec = self.rec
-        place = self.hands.placement
-
-        def outline(loc, scale: float = 1.0, lift: float = 0.0) -> np.ndarray:
-            centre = np.array(loc.centre, dtype=np.float64) * cell / 2
-            local = _square_outline(obj, loc, cell)
-            normal = np.zeros(3)
-            normal[FACES.index(loc.face) // 2] = 1.0 if loc.face[0] == "+" else -1.0
-            local = centre + (local - centre) * scale + normal * lift
-            return local @ place.rot.T + place.pos
-
-        rec.log(
-            "world/object/squares",
-            rr.LineStrips3D(
-                [outline(loc) for loc in obj.locations],
-                colors=[FACE_COLOURS[loc.face] for loc in obj.locations],
-                radii=0.0006,
-            ),
-            static=True,
-        )
-        if len(landmarks):  # outlines inside the squares: they mark, and do not hide, the object
-            marks = [outline(obj.locations[int(j)], 0.7, 0.001) for j in landmarks]
-            rec.log("world/object/landmarks", rr.LineStrips3D(marks, colors=LANDMARK, radii=0.001), static=True)
-        self._outlines = [[outline(loc, 0.92, 0.002)] for loc in obj.locations]
-        centres = np.array([loc.centre for loc in obj.locations], dtype=np.float64) * cell / 2
-        self._centres = centres @ place.rot.T + place.pos
-        self._face_of = [loc.face for loc in obj.locations]
-        starts = [k for k, loc in enumerate(obj.locations) if k == 0 or loc.face != obj.locations[k - 1].face]
-        self._row_names = (starts, [obj.locations[k].face for k in starts])  # a name per face: readable
-
-    def _patches(self, obj, landmarks, cell: float) -> None:
-        """A curved object's patch borders, coloured by the face each patch looks towards."""
-        fine, place = obj.mesh, self.hands.placement
-        pairs = fine.face_adjacency
-        border = obj.face_patch[pairs[:, 0]] != obj.face_patch[pairs[:, 1]]
-        edges = (fine.vertices * cell @ place.rot.T + place.pos)[fine.face_adjacency_edges[border]]
-        colours = [FACE_COLOURS[obj.faces_of[p]] for p in obj.face_patch[pairs[border, 0]]]
-        self.rec.log("world/object/squares", rr.LineStrips3D(edges, colors=colours, radii=0.0004), static=True)
-        if len(landmarks):
-            self.rec.log(
-                "world/object/landmarks",
-                rr.Points3D(
-                    (obj.centres[np.asarray(landmarks, dtype=int)] * cell) @ place.rot.T + place.pos,
-                    colors=LANDMARK,
-                    radii=0.005,
-                ),
-                static=True,
-            )
-        normals = obj.normals @ place.rot.T
-        self._outlines = [[] for _ in range(obj.n_locations)]
-        for side in (0, 1):  # each border edge outlines the patches on both its sides
-            for p, edge in zip(obj.face_patch[pairs[border, side]], edges, strict=True):
-                self._outlines[p].append(edge + normals[p] * 0.002)
-        self._centres = obj.centres * cell @ place.rot.T + place.pos
-        self._face_of = list(obj.faces_of)
-        every = max(1, math.ceil(obj.n_locations / 8))
-        rows = list(range(0, obj.n_locations, every))
-        self._row_names = (rows, [f"patch {p}" for p in rows])
+        scene, vertices, faces = object_scene(self.hands, obj, self._physics and self._motions)
+        self._open(scene, isinstance(obj, PatchedMesh))
+        self._drawn: Drawn = draw_world(self.rec, self.hands, obj, landmarks, scene, vertices, faces, self._motions)
 
     def _buffer(self, name: str) -> _Columns:
         if name not in self._buffers:
@@ -424,7 +281,7 @@ class Recorder:
             self._side = math.isqrt(view.pattern.shape[1])
             self._seeds = len(view.hit)
             self._legends(self._side)
-            self.rec.send_blueprint(blueprint(self.layout, self._scene, self._side))  # framed for this learner
+            self.rec.send_blueprint(blueprint(self.layout, self._drawn.scene, self._side))  # framed for this learner
         self._buffer("location").add(t, time, int(view.location[b]))
         self._hits.append(np.array([view.hit[b], view.hit.mean()]))
         self._d.append(np.array([view.d_geodesic[b], view.d_geodesic.mean()]))
@@ -472,14 +329,14 @@ class Recorder:
         if not getattr(self, "_stretched", False):  # rows drawn taller: readable for any learner's units
             rec.log("msom/hit_map", rr.Transform3D(scale=[1.0, hit_map_stretch(*hits.shape), 1.0]), static=True)
             self._stretched = True
-        rows, names = self._row_names
+        rows, names = self._drawn.row_names
         rec.log(
             "msom/hit_map/locations",
             rr.Points2D([[-0.5, k + 0.5] for k in rows], radii=0.01, labels=names, show_labels=True, colors=GREY),
         )
         side = math.isqrt(counts.shape[0])
         colours = np.array(
-            [FACE_COLOURS[self._face_of[int(np.argmax(row))]] if row.sum() else NO_HITS for row in counts],
+            [FACE_COLOURS[self._drawn.face_of[int(np.argmax(row))]] if row.sum() else NO_HITS for row in counts],
             dtype=np.uint8,
         ).reshape(side, side, 3)
         rec.log("msom/unit_location", rr.Image(colours))
@@ -546,11 +403,11 @@ class Recorder:
         if name == "pose":
             pos = np.array([r[0] for r in rows])
             wxyz = np.array([r[1] for r in rows])
-            quat = _xyzw(wxyz)
+            quat = xyzw(wxyz)
             for j, part in enumerate(PADS[: pos.shape[1]]):
                 cols = rr.Transform3D.columns(translation=pos[:, j], quaternion=quat[:, j])
                 rec.send_columns(f"world/hand/{part}", indexes=index, columns=cols)
-            eye, look = _eye(pos[:, 0], quat[:, 0], self._palm_normal_axis, self._object_centre)
+            eye, look = eye_poses(pos[:, 0], quat[:, 0], self._drawn.palm_axis, self._drawn.scene.centre)
             cols = rr.Transform3D.columns(translation=eye, quaternion=look)
             rec.send_columns("world/eye", indexes=index, columns=cols)
         elif name == "events":
@@ -600,13 +457,13 @@ class Recorder:
         elif name == "location":  # the true square: its centre and its outline, over the surface
             where = np.array(rows, dtype=np.int64)
             cols = rr.Points3D.columns(
-                positions=self._centres[where],
+                positions=self._drawn.centres[where],
                 colors=np.tile(np.array(TRUE_LOCATION, dtype=np.uint8), (len(where), 1)),
                 radii=np.full(len(where), 0.003, dtype=np.float32),
             )
             rec.send_columns("world/location", indexes=index, columns=cols)
-            strips = [strip for k in where for strip in self._outlines[k]]
-            lengths = [len(self._outlines[k]) for k in where]
+            strips = [strip for k in where for strip in self._drawn.outlines[k]]
+            lengths = [len(self._drawn.outlines[k]) for k in where]
             cols = rr.LineStrips3D.columns(
                 strips=strips,
                 colors=np.tile(np.array(TRUE_LOCATION, dtype=np.uint8), (len(strips), 1)),

@@ -9,10 +9,11 @@ import rerun.chunk as rc
 from scipy.spatial.transform import Rotation
 
 from haptics.recording.layout import DISTANCE, LAYOUTS, Scene, application_id, blueprint
-from haptics.recording.recorder import EYE_DISTANCE, SERIES_COLOURS
+from haptics.recording.recorder import SERIES_COLOURS
+from haptics.recording.scene import EYE_DISTANCE
 from studies.cli import main
 
-pytestmark = pytest.mark.mujoco
+pytestmark = [pytest.mark.mujoco, pytest.mark.xdist_group("recording-layouts")]  # one set of recordings
 
 SIDE = 10  # the paper's MSOM: 10 x 10 units
 
@@ -59,8 +60,9 @@ RUNS = {
     "explore-curved": ["explore", "--world", "mujoco", "--steps", "20", "--heldout-steps", "0"],
     "reach": ["reach", "--seeds", "2", "--epochs", "4", "--representation-epochs", "2"],
     "check-physics": ["check-physics", "--object", "1x1x1", "--walk", "10"],
-    "identify": ["identify", "--objects", "cube", "cuboid", "--trials", "1", "--policy", "random", "--trial-world",
-                 "mujoco", "--explore-steps", "60", "--calibration-steps", "200", "--no-cache"],
+    "identify": ["identify", "--objects", "cube", "cuboid", "--trials", "1", "--policy", "random", "--world",
+                 "reference", "--trial-world", "mujoco", "--explore-steps", "60", "--calibration-steps", "200",
+                 "--no-cache"],
 }  # fmt: skip
 
 

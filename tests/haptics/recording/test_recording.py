@@ -16,7 +16,7 @@ import rerun as rr
 import rerun.chunk as rc
 
 from haptics.objects import parse_object
-from haptics.recording.recorder import _xyzw
+from haptics.recording.scene import xyzw
 from studies.cli import main
 
 pytestmark = pytest.mark.mujoco
@@ -106,7 +106,7 @@ def test_the_recorded_hand_lies_over_the_square_the_world_reports(tmp_path):
 
 def test_quaternions_are_reordered_for_rerun():
     half = np.sqrt(0.5)
-    np.testing.assert_allclose(_xyzw(np.array([half, 0.0, 0.0, half])), [0.0, 0.0, half, half])  # 90 deg about z
+    np.testing.assert_allclose(xyzw(np.array([half, 0.0, 0.0, half])), [0.0, 0.0, half, half])  # 90 deg about z
 
 
 def test_reference_reach_and_check_physics_recordings(tmp_path):
