@@ -40,33 +40,55 @@ def atomic_write(path: Path, data: bytes | str) -> Path:
     return path
 
 
+def _existing(path: Path) -> Path:
+    """The nearest of ``path`` and its ancestors that exists."""
+    for candidate in (path, *path.parents):
+        if candidate.exists():
+            return candidate
+    return Path(".")
+
+
+def _can_write_in(folder: Path, what: str, path: Path) -> None:
+    """Raise ``BadOutputPath`` unless the project could make ``folder`` (if missing) and write in it."""
+    base = _existing(folder)
+    if not base.is_dir():
+        raise BadOutputPath(f"cannot write the {what} {path}: {base} is a file, not a folder")
+    if base == folder:  # a real probe: a file made and removed again
+        try:
+            fd, probe = tempfile.mkstemp(dir=folder, prefix=".", suffix=".probe")
+            os.close(fd)
+            os.unlink(probe)
+        except OSError as e:
+            raise BadOutputPath(f"cannot write the {what} {path}: {e.strerror or e}") from e
+    else:  # made and removed again: the first missing folder on the way
+        first = next(p for p in (folder, *folder.parents) if p.parent == base)
+        try:
+            first.mkdir()
+            first.rmdir()
+        except OSError as e:
+            raise BadOutputPath(f"cannot write the {what} {path}: {e.strerror or e}") from e
+
+
 def check_writable(path: Path, what: str = "output") -> Path:
-    """``path`` if a file can be written there (its folder is made); raises ``BadOutputPath``
-    naming the problem otherwise. Nothing is left behind: a run checks its outputs with this
-    before it starts, so that a long run never ends by losing its result."""
+    """``path`` if a file can be written there; raises ``BadOutputPath`` naming the problem
+    otherwise. Nothing is made: a run checks its outputs with this before it starts (so that a
+    long run never ends by losing its result, and a refused one leaves nothing behind); the
+    writer makes the folders when it writes."""
     path = Path(path)
     if path.is_dir():
         raise BadOutputPath(f"the {what} {path} is a directory; give a file name")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".probe")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as e:
-        raise BadOutputPath(f"cannot write the {what} {path}: {e.strerror or e}") from e
+    _can_write_in(path.parent, what, path)
     return path
 
 
 def check_directory(path: Path, what: str = "output folder") -> Path:
-    """``path`` as a folder a run can write into (made if missing); raises ``BadOutputPath``."""
+    """``path`` as a folder a run can write into (not made: its writer makes it); raises
+    ``BadOutputPath``."""
     path = Path(path)
     if path.exists() and not path.is_dir():
         raise BadOutputPath(f"the {what} {path} is a file; give a folder")
     try:
-        path.mkdir(parents=True, exist_ok=True)
-        fd, probe = tempfile.mkstemp(dir=path, prefix=".", suffix=".probe")
-        os.close(fd)
-        os.unlink(probe)
-    except OSError as e:
-        raise BadOutputPath(f"cannot write to the {what} {path}: {e.strerror or e}") from e
+        _can_write_in(path, what, path)
+    except BadOutputPath as e:
+        raise BadOutputPath(str(e).replace(f"cannot write the {what}", f"cannot write to the {what}", 1)) from None
     return path

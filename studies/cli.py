@@ -11,6 +11,7 @@ import contextlib
 import dataclasses
 import functools
 import json
+import math
 import os
 import signal
 import sys
@@ -22,6 +23,7 @@ from typing import TYPE_CHECKING
 from haptics.files import BadOutputPath, atomic_write, check_directory, check_writable
 from haptics.interface import NoActionAllowed
 from haptics.objects import BadObject, parse_object
+from haptics.objects.mesh import is_mesh_path
 from haptics.objects.repair import DEFAULT_LEVEL as DEFAULT_REPAIR
 from haptics.objects.repair import LEVELS as REPAIR_LEVELS
 from haptics.physics import BadScene, BadTable, HandTooLarge
@@ -94,26 +96,74 @@ class _Parser(argparse.ArgumentParser):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
 
 
-def _whole(text: str, minimum: int) -> int:
+MAX_COUNT = 10_000_000
+"""The largest count of steps, epochs, tries or actions one option takes."""
+MAX_SEEDS = 10_000
+MAX_SEED = 2**32 - 1
+"""numpy's largest seed."""
+MAX_SEED_STEPS = 200_000_000
+"""Seeds x steps (held-out ones included) one exploration may take: its per-step records must
+fit in memory (a few GB at this size)."""
+
+
+def _n(value: int) -> str:
+    """A large whole number as people read it: 10 000 000."""
+    return f"{value:,}".replace(",", " ")
+
+
+def _whole(text: str, minimum: int, maximum: int = MAX_COUNT) -> int:
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
     if value < minimum:
         raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
+    if value > maximum:
+        raise argparse.ArgumentTypeError(f"must be at most {_n(maximum)}, got {_n(value)}")
     return value
 
 
-def _positive(text: str) -> int:
-    return _whole(text, 1)
+def _count(minimum: int, maximum: int):
+    """A parser type: a whole number in [minimum, maximum] (``bounds`` says which, for tests)."""
+
+    def parse(text: str) -> int:
+        return _whole(text, minimum, maximum)
+
+    parse.__name__ = f"whole number in [{minimum}, {maximum}]"
+    parse.bounds = (minimum, maximum)
+    return parse
 
 
-def _non_negative(text: str) -> int:
-    return _whole(text, 0)
+_positive = _count(1, MAX_COUNT)
+_non_negative = _count(0, MAX_COUNT)
+_seed = _count(0, MAX_SEED)
+
+
+def _real(low: float, high: float, low_open: bool = False, high_open: bool = False):
+    """A parser type: a finite number in the interval from ``low`` to ``high`` (open ends as said)."""
+    interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        below = value <= low if low_open else value < low
+        above = value >= high if high_open else value > high
+        if not math.isfinite(value) or below or above:
+            raise argparse.ArgumentTypeError(f"must be a number in {interval}, got {text}")
+        return value
+
+    parse.__name__ = f"number in {interval}"
+    parse.bounds = (low, high)
+    return parse
 
 
 def _landmark_count(text: str) -> int | str:
-    return "all" if text.strip().lower() == "all" else _non_negative(text)
+    return "all" if text.strip().lower() == "all" else _whole(text, 0, 100_000)
+
+
+_landmark_count.bounds = (0, 100_000)
 
 
 @contextlib.contextmanager
@@ -133,6 +183,25 @@ def _recorder(args: argparse.Namespace, command: str, properties: dict) -> Recor
     from haptics.recording import Recorder  # rerun: loaded only for a recorded run
 
     return Recorder(args.record, command, properties)
+
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".tif", ".tiff", ".webp")
+"""The picture files matplotlib writes."""
+
+
+def _check_figure(path: Path, what: str) -> Path:
+    """A writable picture path whose suffix says a format the figure can be drawn in."""
+    if Path(path).suffix.lower() not in FIGURE_SUFFIXES:
+        raise UsageError(f"the {what} {path}: give a picture file ({', '.join(FIGURE_SUFFIXES[:3])}, ...)")
+    return check_writable(path, what)
+
+
+def _check_record(args: argparse.Namespace) -> None:
+    """``--record``'s path checked (nothing made), before any work."""
+    if getattr(args, "record", None) is not None:
+        from haptics.recording import check_path
+
+        check_path(args.record)
 
 
 def _write_json(path: Path, data: dict) -> None:
@@ -159,6 +228,12 @@ def _world(args: argparse.Namespace, hand: str | None = None, placement=None, fr
 
 def explore_spec(args: argparse.Namespace) -> ExploreSpec:
     """The exploration ``haptics explore`` asks for."""
+    seed_steps = args.seeds * (args.steps + args.heldout_steps)
+    if seed_steps > MAX_SEED_STEPS:
+        raise UsageError(
+            f"--seeds x (--steps + --heldout-steps) is {seed_steps:,} seed-steps, more than the {MAX_SEED_STEPS:,} "
+            "one run can hold in memory; split it into several runs (--seed picks up where one ended)".replace(",", " ")
+        )
     placement = read_pose(args.object_pose, args.seed, 1)
     heldout = read_pose(args.heldout_pose, args.seed, 2)
     overrides = {"nu": args.nu} if args.learner == "msom" else {}
@@ -197,9 +272,10 @@ def cmd_explore(args: argparse.Namespace) -> int:
         out = out or (Path(saved) if saved else None)
     else:
         spec = explore_spec(args)
-    factory = WorldFactory(spec.world)
-    if out is not None:
+    if out is not None:  # every output checked before the object is built
         check_writable(out, "result (--out)")
+    _check_record(args)
+    factory = WorldFactory(spec.world)
     if args.resume is None:
         checkpoint = _explore_checkpoint(args, spec, factory)
         if checkpoint is not None and checkpoint.exists():
@@ -208,6 +284,7 @@ def cmd_explore(args: argparse.Namespace) -> int:
                 f"replaces; to go on with that one instead, stop now and run: haptics explore --resume "
                 f"{checkpoint.directory}"
             )
+    factory.prepare()  # a physics table compiled before the run's steps: Ctrl-C stops it at once
     context = explore_context(spec, factory)
     config = spec.config.as_dict()
     recorder = _recorder(args, "explore", {**context, "seeds": list(spec.seeds), "config": config})
@@ -280,6 +357,11 @@ def cmd_graph(args: argparse.Namespace) -> int:
 
 def reach_spec(args: argparse.Namespace) -> ReachSpec:
     """The goal-oriented run ``haptics reach`` asks for (the palm/finger hand)."""
+    if args.seeds * args.epochs > MAX_SEED_STEPS:
+        raise UsageError(
+            f"--seeds x --epochs is {_n(args.seeds * args.epochs)} seed-epochs, more than the {_n(MAX_SEED_STEPS)} "
+            "one run can hold in memory; split it into several runs (--seed picks up where one ended)"
+        )
     config = ReachConfig(
         epochs=args.epochs,
         representation_epochs=args.representation_epochs,
@@ -312,6 +394,9 @@ def _resumed_reach(directory: Path) -> ReachSpec:
 
 
 def cmd_reach(args: argparse.Namespace) -> int:
+    if args.out is not None:  # outputs checked before the object is built
+        check_directory(args.out, "output folder")
+    _check_record(args)
     if args.resume is not None:
         spec, out = _resumed_reach(args.resume), args.resume
         factory = WorldFactory(spec.world)
@@ -327,6 +412,8 @@ def cmd_reach(args: argparse.Namespace) -> int:
         if Checkpoint(out).exists():
             raise UsageError(f"{out} already holds a run; resume it with --resume {out} or choose another --out")
     check_directory(out, "output folder")
+    out.mkdir(parents=True, exist_ok=True)  # every check passed: the run begins
+    factory.prepare()  # a physics table compiled before the run's steps: Ctrl-C stops it at once
     context = reach_context(spec, factory)
     recorder = _recorder(args, "reach", {**context, "config": spec.config.as_dict()})
     total = len(spec.seeds) * spec.config.epochs
@@ -381,6 +468,7 @@ def _pairs(obj, hand: str) -> int:
 def cmd_check_physics(args: argparse.Namespace) -> int:
     from haptics.physics import check_physics
 
+    _check_record(args)
     obj = _physical_object(args)
     meta = {"object": obj.name, "hand": args.hand, "walk": args.walk, "seed": args.seed}
     recorder = _recorder(args, "check-physics", meta)
@@ -435,7 +523,11 @@ def cmd_compile(args: argparse.Namespace) -> int:
 def cmd_plot(args: argparse.Namespace) -> int:
     from haptics.recording import plot_recording
 
-    out = check_writable(args.out or args.recording.with_suffix(".png"), "figure (--out)")
+    if args.recording.is_dir():
+        raise UsageError(f"{args.recording}: a folder, not a recording")
+    if not args.recording.is_file():
+        raise UsageError(f"{args.recording}: no such recording")
+    out = _check_figure(args.out or args.recording.with_suffix(".png"), "figure (--out)")
     written = plot_recording(args.recording, out)
     print(f"summary of {args.recording} written to {written}")
     return 0
@@ -455,7 +547,7 @@ def cmd_mesh_info(args: argparse.Namespace) -> int:
     from haptics.physics.surface import HEADINGS, SPOTS
     from studies.describe import describe_read
 
-    png = check_writable(args.png, "picture (--png)") if args.png is not None else None
+    png = _check_figure(args.png, "picture (--png)") if args.png is not None else None
     read = read_mesh(args.mesh, args.scale, args.units, args.repair, args.piece)
     report = describe_read(read)
     if png is not None:
@@ -500,11 +592,31 @@ def cmd_mesh_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_ray(address: str) -> None:
+    """``--ray`` refused up front: Ray missing, or a cluster's address that answers nothing."""
+    import importlib.util
+    import socket
+
+    if importlib.util.find_spec("ray") is None:
+        raise UsageError("--ray needs Ray, which is not installed: pip install 'haptic-exploration[ray]'")
+    if address in ("local", "auto") or address.startswith("ray://"):
+        return
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit():
+        raise UsageError(f"--ray {address!r}: give a cluster's HOST:PORT (its GCS address), auto or local")
+    try:
+        socket.create_connection((host, int(port)), timeout=3).close()
+    except OSError as e:
+        raise UsageError(f"--ray {address}: nothing answers there ({e.strerror or e}); is the cluster up?") from None
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from haptics.physics import physics_table
     from studies.reproduce import FULL, QUICK, plan, reproduce, total_cost
 
     scale = QUICK if args.quick else FULL
+    if args.ray is not None:
+        _check_ray(args.ray)
     out = check_directory(args.out or Path("runs") / ("reproduce-quick" if args.quick else "reproduce"))
     backend = "local" if args.ray is None else ("ray-local" if args.ray == "local" else f"ray:{args.ray}")
     runs = plan(scale, args.learner)
@@ -521,6 +633,24 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 # -- identify -----------------------------------------------------------------------------------
+
+
+def _distinct_objects(names: Sequence[str]) -> None:
+    """Refuse a set that names one object twice, under the same name or another (``cube`` and
+    ``2x2x2``; a mesh file by two paths): objects are compared by what they are."""
+    seen: dict[object, str] = {}
+    for name in names:
+        if is_mesh_path(name):
+            key: object = ("mesh", Path(name).expanduser().resolve())
+        else:
+            obj = parse_object(name)
+            key = (type(obj).__name__, obj.name)
+        if key in seen:
+            same = (
+                f"{seen[key]!r} and {name!r} are the same object" if seen[key] != name else f"{name!r} is given twice"
+            )
+            raise UsageError(f"--objects names one object twice: {same}")
+        seen[key] = name
 
 
 IDENTIFY_MODELS = Path("runs") / "identify" / "models"
@@ -541,6 +671,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     )
 
     objects = tuple(args.objects) if args.objects else SETS[args.set]
+    _distinct_objects(objects)
     policies = ("random", "active") if args.policy == "both" else (args.policy,)
     config = IdentifyConfig(
         learner=learner_config(args.learner),
@@ -565,13 +696,17 @@ def cmd_identify(args: argparse.Namespace) -> int:
         args.pose,
         args.trial_seed,
     )
-    for path, what in ((args.out, "result (--out)"), (args.figure, "figure (--figure)")):
-        if path is not None:
-            check_writable(path, what)
+    if args.out is not None:
+        check_writable(args.out, "result (--out)")
+    if args.figure is not None:
+        _check_figure(args.figure, "figure (--figure)")
     recorded = objects.index(args.record_object) if args.record_object in objects else None
     if args.record_object is not None and recorded is None:
         raise UsageError(f"--record-object {args.record_object!r} is not in the set: {', '.join(objects)}")
-    models_dir = None if args.no_cache else args.models
+    if args.no_cache and args.models is not None:
+        raise UsageError("--no-cache keeps no models, so --models would be ignored: give one or the other")
+    models_dir = None if args.no_cache else check_directory(args.models or IDENTIFY_MODELS, "models folder (--models)")
+    _check_record(args)
     log = (lambda m: None) if args.quiet else (lambda m: note(f"haptics identify: {m}"))
     properties = {"objects": list(objects), "hand": spec.hand, "world": spec.world, "landmarks": spec.landmarks}
     recorder = _recorder(args, "identify", {**properties, "policy": policies[0], "recorded": objects[recorded or 0]})
@@ -606,7 +741,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     def mesh_scale(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--scale", type=float, help="mesh objects: cells (5 cm) per file unit (default: see --units)")
+        p.add_argument(
+            "--scale",
+            type=_real(0.0, 1e9, low_open=True),
+            help="mesh objects: cells (5 cm) per file unit (default: see --units)",
+        )
         p.add_argument(
             "--units",
             choices=("m", "cm", "mm", "in"),
@@ -620,7 +759,9 @@ def build_parser() -> argparse.ArgumentParser:
             "decimating) or full (plus a watertight remesh of what stays open); default full",
         )
         p.add_argument(
-            "--piece", type=int, help="mesh files of several separate objects: which one (default 1, the largest)"
+            "--piece",
+            type=_count(1, 1_000_000),
+            help="mesh files of several separate objects: which one (default 1, the largest)",
         )
 
     def common(p: argparse.ArgumentParser) -> None:
@@ -633,7 +774,7 @@ def build_parser() -> argparse.ArgumentParser:
         if side:
             p.add_argument(
                 "--map-side",
-                type=_positive,
+                type=_count(1, 200),
                 default=None,
                 help="N: N x N MSOM units, or N^2 Hopfield units or clones (default 10; 20 for the clone HMM)",
             )
@@ -649,19 +790,24 @@ def build_parser() -> argparse.ArgumentParser:
     def checkpoints(p: argparse.ArgumentParser, folder: str) -> None:
         p.add_argument("--resume", type=Path, metavar="DIR", help=f"continue the interrupted run in this {folder}")
         p.add_argument(
-            "--checkpoint-every", type=float, default=CHECKPOINT_EVERY, help="seconds between checkpoints (120)"
+            "--checkpoint-every",
+            type=_real(0.0, 1e7),
+            default=CHECKPOINT_EVERY,
+            help="seconds between checkpoints (120; 0: after every step)",
         )
 
     ex = sub.add_parser("explore", help="explore an object and score the learner's place code")
     common(ex)
     ex.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
     ex.add_argument("--steps", type=_positive, default=20_000, help="exploration steps (default 20000)")
-    ex.add_argument("--seed", type=_non_negative, default=0, help="first seed (default 0)")
-    ex.add_argument("--seeds", type=_positive, default=1, help="number of seeds from --seed on (default 1)")
+    ex.add_argument("--seed", type=_seed, default=0, help="first seed (default 0)")
+    ex.add_argument("--seeds", type=_count(1, MAX_SEEDS), default=1, help="number of seeds from --seed on (default 1)")
     ex.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
     ex.add_argument("--window", type=_positive, default=1_000, help="P_max sliding window phi (default 1000)")
     ex.add_argument("--heldout-steps", type=_non_negative, default=1_000, help="held-out steps (default 1000)")
-    ex.add_argument("--nu", type=float, default=10.0, help="MSOM activity sharpness nu (default 10)")
+    ex.add_argument(
+        "--nu", type=_real(0.0, 1000.0, low_open=True), default=10.0, help="MSOM activity sharpness nu (default 10)"
+    )
     ex.add_argument(
         "--object-pose", metavar="random|X,Y,Z,RX,RY,RZ", help="stand the object here (m, degrees; mujoco world)"
     )
@@ -698,8 +844,8 @@ def build_parser() -> argparse.ArgumentParser:
     re.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
     re.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
     re.add_argument("--mode", default="paper", choices=MODES, help="default paper")
-    re.add_argument("--seeds", type=_positive, default=30, help="number of seeds (default 30)")
-    re.add_argument("--seed", type=_non_negative, default=0, help="first seed (default 0)")
+    re.add_argument("--seeds", type=_count(1, MAX_SEEDS), default=30, help="number of seeds (default 30)")
+    re.add_argument("--seed", type=_seed, default=0, help="first seed (default 0)")
     re.add_argument("--epochs", type=_positive, default=50_000, help="epochs, stage 1 included (default 50000)")
     re.add_argument("--representation-epochs", type=_non_negative, default=50, help="stage 1 epochs (default 50)")
     learner(re)
@@ -712,15 +858,15 @@ def build_parser() -> argparse.ArgumentParser:
     ck = sub.add_parser("check-physics", help="agreement of the MuJoCo hand with the reference rules")
     common(ck)
     ck.add_argument("--walk", type=_non_negative, default=2_000, help="random-walk actions (default 2000)")
-    ck.add_argument("--seed", type=_non_negative, default=0, help="seed of the walk (default 0)")
+    ck.add_argument("--seed", type=_seed, default=0, help="seed of the walk (default 0)")
     record(ck)
     outputs(ck)
     ck.set_defaults(run=cmd_check_physics)
 
     co = sub.add_parser("compile", help="run every state-action pair through MuJoCo into a cached table")
     common(co)
-    co.add_argument("--runs", type=_positive, default=3, help="runs per pair: the nominal start, then perturbed")
-    co.add_argument("--seed", type=_non_negative, default=0, help="seed of the perturbations (default 0)")
+    co.add_argument("--runs", type=_count(1, 1000), default=3, help="runs per pair: the nominal start, then perturbed")
+    co.add_argument("--seed", type=_seed, default=0, help="seed of the perturbations (default 0)")
     co.add_argument("--out", type=Path, help="table file (default: the cache that --world table reads)")
     outputs(co)
     co.set_defaults(run=cmd_compile)
@@ -729,7 +875,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="10 seeds, short runs: the same code paths in minutes")
     rp.add_argument("--out", type=Path, help="output folder (default runs/reproduce or runs/reproduce-quick)")
     rp.add_argument("--ray", metavar="ADDRESS|local", help="run on Ray: a cluster's address (or auto), or local")
-    rp.add_argument("--workers", type=_positive, help="parallel runs (default: all cores)")
+    rp.add_argument("--workers", type=_count(1, 1024), help="parallel runs (default: all cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     learner(rp, side=False)
     rp.set_defaults(run=cmd_reproduce)
@@ -744,8 +890,10 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="OUT",
         help="draw the object as the hand will know it: its locations, landmarks, collision parts, what repair changed",
     )
-    mi.add_argument("--landmarks", type=int, default=4, help="landmarks drawn in the picture (default 4)")
-    mi.add_argument("--seed", type=int, default=0, help="seed of the landmarks drawn (default 0)")
+    mi.add_argument(
+        "--landmarks", type=_count(0, 100_000), default=4, help="landmarks drawn in the picture (default 4)"
+    )
+    mi.add_argument("--seed", type=_seed, default=0, help="seed of the landmarks drawn (default 0)")
     mi.set_defaults(run=cmd_mesh_info)
 
     idf = sub.add_parser("identify", help="learn a set of objects, then tell which one is under the hand")
@@ -759,45 +907,45 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument(
         "--pose", default="random", choices=("random", "same"), help="mujoco trials: each object's pose (random)"
     )
-    idf.add_argument("--landmarks", type=_non_negative, default=4, help="tactile landmarks per object (default 4)")
-    idf.add_argument("--trials", type=_positive, default=30, help="trials per object (default 30)")
-    idf.add_argument(
-        "--trial-seed", type=_non_negative, default=0, help="first trial seed (default 0: seeds 0 .. trials - 1)"
-    )
+    idf.add_argument("--landmarks", type=_count(0, 100_000), default=4, help="tactile landmarks per object (default 4)")
+    idf.add_argument("--trials", type=_count(1, 100_000), default=30, help="trials per object (default 30)")
+    idf.add_argument("--trial-seed", type=_seed, default=0, help="first trial seed (default 0: seeds 0 .. trials - 1)")
     idf.add_argument("--policy", default="both", choices=("random", "active", "both"), help="default both")
     idf.add_argument("--learner", default="clone", choices=LEARNERS, help="the objects' models (default clone)")
     idf.add_argument("--explore-steps", type=_positive, default=3_000, help="steps exploring each object (3000)")
     idf.add_argument(
         "--calibration-steps", type=_positive, default=50_000, help="tries counting outcomes per object (50000)"
     )
-    idf.add_argument("--threshold", type=float, default=0.9999, help="belief at which a trial decides (0.9999)")
+    idf.add_argument(
+        "--threshold", type=_real(0.0, 1.0, True, True), default=0.9999, help="belief at which a trial decides (0.9999)"
+    )
     idf.add_argument(
         "--evidence",
-        type=float,
+        type=_real(0.0, 1.0, low_open=True),
         default=0.5,
         help="weight of one try's evidence in the belief, in (0, 1] (0.5; 1: Bayes)",
     )
     idf.add_argument(
         "--localisation",
-        type=float,
+        type=_real(0.0, 1.0),
         default=0.5,
         help="share of the learner's prediction against the object's outcome frequencies, in [0, 1] (0.5)",
     )
     idf.add_argument(
         "--max-steps",
-        type=_positive,
+        type=_count(1, 1_000_000),
         default=300,
         help="tries at most per trial, and between fresh starts of the calibration walk (300)",
     )
     idf.add_argument(
         "--lift-every",
-        type=_non_negative,
+        type=_count(0, 1_000_000),
         default=50,
         metavar="K",
         help="lift the hand and put it down elsewhere every K tries (50; 0: only at dead ends)",
     )
-    idf.add_argument("--model-seed", type=_non_negative, default=0, help="seed of the objects' landmarks and models")
-    idf.add_argument("--models", type=Path, default=IDENTIFY_MODELS, help=f"models' folder (default {IDENTIFY_MODELS})")
+    idf.add_argument("--model-seed", type=_seed, default=0, help="seed of the objects' landmarks and models")
+    idf.add_argument("--models", type=Path, help=f"models' folder (default {IDENTIFY_MODELS})")
     idf.add_argument("--no-cache", action="store_true", help="learn the models afresh and keep them nowhere")
     idf.add_argument("--out", type=Path, help="write the result as JSON here")
     idf.add_argument("--figure", type=Path, metavar="PNG", help="draw accuracy against tries here")

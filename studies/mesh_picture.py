@@ -159,6 +159,7 @@ def draw_object(
         bar.set_label("distance from the file's mesh (cells)", fontsize=8, labelpad=2)
         bar.ax.tick_params(labelsize=7, pad=1)
     _caption(fig.add_subplot(grid[1, 3]), text)
+    out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=DPI)
     plt.close(fig)
     return out

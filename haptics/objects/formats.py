@@ -96,6 +96,10 @@ def _read_trimesh(path: Path) -> Geometry:
     return _checked(path, np.asarray(loaded.vertices, dtype=np.float64), np.asarray(loaded.faces), source)
 
 
+MAX_COORDINATE = 1e9
+"""The largest coordinate a mesh file may hold (in its own units: 1 000 km in millimetres)."""
+
+
 def _checked(
     path: Path, vertices: np.ndarray, faces: np.ndarray, source: str, parts=None, model=False, fallback=None
 ) -> Geometry:
@@ -106,6 +110,12 @@ def _checked(
     if not np.isfinite(vertices).all():
         bad = int((~np.isfinite(vertices)).any(axis=1).sum())
         raise BadMesh(f"{path}: {bad} vertices have NaN or infinite coordinates")
+    largest = float(np.abs(vertices).max())
+    if largest > MAX_COORDINATE:
+        raise BadMesh(
+            f"{path}: coordinates as large as {largest:.3g} file units, where no unit (m, cm, mm, in) makes an "
+            "object a hand can hold, and arithmetic on them loses its precision; rescale the file"
+        )
     faces = np.asarray(faces, dtype=np.int64)
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise BadMesh(f"{path}: faces refer to vertices that do not exist")

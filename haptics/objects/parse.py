@@ -27,6 +27,11 @@ NAMED_POLYCUBES: dict[str, list[tuple[int, int, int]]] = {
 is the L without its top cell, ``T4`` the T without its top cell, ``P`` the stairs without
 theirs: objects that differ by one cell (the similar set of ``haptics identify``)."""
 
+MAX_SQUARES = 20_000
+"""The most unit squares of surface a box may have: on larger ones the reference rules, the
+state graph and the learners' hit maps take minutes to build before the first step (a mesh's
+patches have their own bound, ``haptics.objects.mesh.MAX_PATCHES``)."""
+
 _SIZE_PATTERN = re.compile(r"^\s*(\d+)\s*[xX]\s*(\d+)\s*[xX]\s*(\d+)\s*$")
 
 
@@ -48,7 +53,16 @@ def parse_object(
         return Polycube(NAMED_POLYCUBES[polycubes[key]], name=polycubes[key])
     match = _SIZE_PATTERN.match(key)
     if match:
-        return Box(tuple(int(g) for g in match.groups()))
+        size = tuple(int(g) for g in match.groups())
+        a, b, c = size
+        squares = 2 * (a * b + b * c + c * a)
+        if min(size) >= 1 and squares > MAX_SQUARES:
+            raise BadObject(
+                f"a {a}x{b}x{c} box has {squares:_} unit squares of surface, more than the {MAX_SQUARES:_} "
+                "an object may have (the hand's rules and state graph would take minutes to build before "
+                "the first step); give a smaller box".replace("_", " ")
+            )
+        return Box(size)
     if is_mesh_path(spec):
         return load_object(spec, scale, units, repair, piece)
     names = ", ".join([*NAMED_OBJECTS, *NAMED_POLYCUBES])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -54,7 +55,9 @@ def read_recording(path: Path) -> dict:
     if not path.is_file():
         raise BadRecordingPath(f"{path}: no such recording")
     try:
-        chunks = list(rc.RrdReader(str(path)).stream())
+        with warnings.catch_warnings():  # a file with no footer (a killed run's) still reads: no need to say
+            warnings.filterwarnings("ignore", message=".*no footer.*")
+            chunks = list(rc.RrdReader(str(path)).stream())
     except Exception as e:  # rerun raises its own error types for files it cannot decode
         raise BadRecordingPath(f"{path}: not a readable rerun recording ({e})") from e
     series: dict[str, list] = {}

@@ -174,6 +174,7 @@ class Recorder:
             return
         self.layout = layout_for(self.command, curved)
         self.rec = rr.RecordingStream(application_id(self.layout), recording_id=str(uuid.uuid4()), send_properties=True)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec.save(str(self.path), default_blueprint=blueprint(self.layout, scene))  # a new file: never mixed
         self.rec.send_recording_name(f"haptics {self.command}")
         props = self.properties

@@ -129,6 +129,14 @@ class WorldFactory:
         self.log = log or (lambda msg: print(f"haptics: {msg}", file=sys.stderr))
         """Where a long first step (compiling a physics table) is announced."""
 
+    def prepare(self) -> WorldFactory:
+        """Do now the long work the first world would do (compiling a physics table, cached),
+        so that it is done before a run's steps begin, where Ctrl-C and SIGTERM stop it at once
+        rather than at the run's next step."""
+        if self.spec.world == "table" and not isinstance(self.obj, PatchedMesh):
+            physics_table(self.obj, log=self.log, hand=self.spec.hand)
+        return self
+
     def __call__(self, rngs: Sequence[np.random.Generator]) -> World:
         landmarks = [draw_landmarks(self.obj.n_locations, self.landmarks, r) for r in rngs]
         return self.build(landmarks)

@@ -193,6 +193,7 @@ def run_corpus(
     in this process, no limit). When there is an exploration, the box (``BOX``) is timed first,
     in a child process of its own as the meshes are."""
     out = check_directory(Path(out), "corpus output folder")
+    out.mkdir(parents=True, exist_ok=True)
     if items is None:
         items = corpus_items(entries(only, part), find_links=find_links, log=log)
     else:

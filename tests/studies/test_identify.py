@@ -125,7 +125,7 @@ def test_identify_refuses_what_it_cannot_do(haptics, tmp_path):
     many = haptics("identify", "--objects", "1x1x1", "cube", "--landmarks", "7", "--world", "reference", "--quiet")
     assert many.code == 2 and "7 landmarks are more than the 6 locations" in many.err
     share = haptics("identify", "--localisation", "1.5", "--world", "reference", "--quiet")
-    assert share.code == 2 and "localisation=1.5" in share.err and "policies are" not in share.err
+    assert share.code == 2 and "--localisation: must be a number in [0, 1], got 1.5" in share.err
 
 
 @pytest.mark.mujoco
