@@ -26,15 +26,19 @@ def test_an_atomic_write_replaces_the_file_whole_or_not_at_all(tmp_path, monkeyp
 
 def test_outputs_are_checked_and_nothing_is_left_behind(tmp_path):
     (tmp_path / "a-file").write_text("x")
-    assert check_writable(tmp_path / "new" / "r.json") == tmp_path / "new" / "r.json"
-    assert list((tmp_path / "new").iterdir()) == []  # the probe is gone
+    assert check_writable(tmp_path / "new" / "deeper" / "r.json") == tmp_path / "new" / "deeper" / "r.json"
+    assert check_writable(tmp_path / "r.json") == tmp_path / "r.json"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a-file"]  # no folder made, every probe gone
     with pytest.raises(BadOutputPath, match="is a directory"):
         check_writable(tmp_path)
     with pytest.raises(BadOutputPath, match="cannot write the output"):
         check_writable(tmp_path / "a-file" / "r.json")
     with pytest.raises(BadOutputPath, match="is a file"):
         check_directory(tmp_path / "a-file")
-    assert check_directory(tmp_path / "runs" / "x").is_dir()
+    assert check_directory(tmp_path / "runs" / "x") == tmp_path / "runs" / "x"
+    assert not (tmp_path / "runs").exists()  # made by the run's writer, not by the check
+    with pytest.raises(BadOutputPath, match="a-file is a file, not a folder"):
+        check_directory(tmp_path / "a-file" / "deeper")
 
 
 def test_every_cache_is_under_one_folder(monkeypatch, tmp_path):

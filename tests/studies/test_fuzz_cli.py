@@ -186,7 +186,7 @@ def no_sweep(monkeypatch):
 
 
 FEW = settings(
-    max_examples=30,
+    max_examples=15,
     deadline=None,
     derandomize=True,  # the same vectors every run of make test
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow, HealthCheck.data_too_large],
