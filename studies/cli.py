@@ -11,7 +11,6 @@ import contextlib
 import dataclasses
 import functools
 import json
-import math
 import os
 import signal
 import sys
@@ -35,6 +34,17 @@ from learning.explore import BadConfig, ExploreConfig
 from learning.identify import BadIdentify
 from learning.learners import LEARNERS, learner_config
 from learning.reach import MODES, BadReachConfig, ReachConfig, reach_learner
+from studies.arguments import (
+    MAX_SEED_STEPS,
+    MAX_SEEDS,
+    count_in,
+    landmark_count,
+    non_negative_count,
+    positive_count,
+    readable,
+    real_in,
+    seed_number,
+)
 from studies.checkpoints import Checkpoint
 from studies.pipeline import CHECKPOINT_EVERY, interruptible, run_explore, run_reach
 from studies.progress import note, progress_bar
@@ -94,76 +104,6 @@ class UsageError(Exception):
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, no usage dump
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
-
-
-MAX_COUNT = 10_000_000
-"""The largest count of steps, epochs, tries or actions one option takes."""
-MAX_SEEDS = 10_000
-MAX_SEED = 2**32 - 1
-"""numpy's largest seed."""
-MAX_SEED_STEPS = 200_000_000
-"""Seeds x steps (held-out ones included) one exploration may take: its per-step records must
-fit in memory (a few GB at this size)."""
-
-
-def _n(value: int) -> str:
-    """A large whole number as people read it: 10 000 000."""
-    return f"{value:,}".replace(",", " ")
-
-
-def _whole(text: str, minimum: int, maximum: int = MAX_COUNT) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < minimum:
-        raise argparse.ArgumentTypeError(f"must be at least {minimum}, got {value}")
-    if value > maximum:
-        raise argparse.ArgumentTypeError(f"must be at most {_n(maximum)}, got {_n(value)}")
-    return value
-
-
-def _count(minimum: int, maximum: int):
-    """A parser type: a whole number in [minimum, maximum] (``bounds`` says which, for tests)."""
-
-    def parse(text: str) -> int:
-        return _whole(text, minimum, maximum)
-
-    parse.__name__ = f"whole number in [{minimum}, {maximum}]"
-    parse.bounds = (minimum, maximum)
-    return parse
-
-
-_positive = _count(1, MAX_COUNT)
-_non_negative = _count(0, MAX_COUNT)
-_seed = _count(0, MAX_SEED)
-
-
-def _real(low: float, high: float, low_open: bool = False, high_open: bool = False):
-    """A parser type: a finite number in the interval from ``low`` to ``high`` (open ends as said)."""
-    interval = f"{'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        below = value <= low if low_open else value < low
-        above = value >= high if high_open else value > high
-        if not math.isfinite(value) or below or above:
-            raise argparse.ArgumentTypeError(f"must be a number in {interval}, got {text}")
-        return value
-
-    parse.__name__ = f"number in {interval}"
-    parse.bounds = (low, high)
-    return parse
-
-
-def _landmark_count(text: str) -> int | str:
-    return "all" if text.strip().lower() == "all" else _whole(text, 0, 100_000)
-
-
-_landmark_count.bounds = (0, 100_000)
 
 
 @contextlib.contextmanager
@@ -359,8 +299,9 @@ def reach_spec(args: argparse.Namespace) -> ReachSpec:
     """The goal-oriented run ``haptics reach`` asks for (the palm/finger hand)."""
     if args.seeds * args.epochs > MAX_SEED_STEPS:
         raise UsageError(
-            f"--seeds x --epochs is {_n(args.seeds * args.epochs)} seed-epochs, more than the {_n(MAX_SEED_STEPS)} "
-            "one run can hold in memory; split it into several runs (--seed picks up where one ended)"
+            f"--seeds x --epochs is {readable(args.seeds * args.epochs)} seed-epochs, more than the "
+            f"{readable(MAX_SEED_STEPS)} one run can hold in memory; split it into several runs (--seed picks up "
+            "where one ended)"
         )
     config = ReachConfig(
         epochs=args.epochs,
@@ -743,7 +684,7 @@ def build_parser() -> argparse.ArgumentParser:
     def mesh_scale(p: argparse.ArgumentParser) -> None:
         p.add_argument(
             "--scale",
-            type=_real(0.0, 1e9, low_open=True),
+            type=real_in(0.0, 1e9, low_open=True),
             help="mesh objects: cells (5 cm) per file unit (default: see --units)",
         )
         p.add_argument(
@@ -760,7 +701,7 @@ def build_parser() -> argparse.ArgumentParser:
         )
         p.add_argument(
             "--piece",
-            type=_count(1, 1_000_000),
+            type=count_in(1, 1_000_000),
             help="mesh files of several separate objects: which one (default 1, the largest)",
         )
 
@@ -774,7 +715,7 @@ def build_parser() -> argparse.ArgumentParser:
         if side:
             p.add_argument(
                 "--map-side",
-                type=_count(1, 200),
+                type=count_in(1, 200),
                 default=None,
                 help="N: N x N MSOM units, or N^2 Hopfield units or clones (default 10; 20 for the clone HMM)",
             )
@@ -791,22 +732,24 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--resume", type=Path, metavar="DIR", help=f"continue the interrupted run in this {folder}")
         p.add_argument(
             "--checkpoint-every",
-            type=_real(0.0, 1e7),
+            type=real_in(0.0, 1e7),
             default=CHECKPOINT_EVERY,
             help="seconds between checkpoints (120; 0: after every step)",
         )
 
     ex = sub.add_parser("explore", help="explore an object and score the learner's place code")
     common(ex)
-    ex.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
-    ex.add_argument("--steps", type=_positive, default=20_000, help="exploration steps (default 20000)")
-    ex.add_argument("--seed", type=_seed, default=0, help="first seed (default 0)")
-    ex.add_argument("--seeds", type=_count(1, MAX_SEEDS), default=1, help="number of seeds from --seed on (default 1)")
-    ex.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
-    ex.add_argument("--window", type=_positive, default=1_000, help="P_max sliding window phi (default 1000)")
-    ex.add_argument("--heldout-steps", type=_non_negative, default=1_000, help="held-out steps (default 1000)")
+    ex.add_argument("--landmarks", type=landmark_count, default=0, help="tactile landmarks: a count or 'all'")
+    ex.add_argument("--steps", type=positive_count, default=20_000, help="exploration steps (default 20000)")
+    ex.add_argument("--seed", type=seed_number, default=0, help="first seed (default 0)")
     ex.add_argument(
-        "--nu", type=_real(0.0, 1000.0, low_open=True), default=10.0, help="MSOM activity sharpness nu (default 10)"
+        "--seeds", type=count_in(1, MAX_SEEDS), default=1, help="number of seeds from --seed on (default 1)"
+    )
+    ex.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
+    ex.add_argument("--window", type=positive_count, default=1_000, help="P_max sliding window phi (default 1000)")
+    ex.add_argument("--heldout-steps", type=non_negative_count, default=1_000, help="held-out steps (default 1000)")
+    ex.add_argument(
+        "--nu", type=real_in(0.0, 1000.0, low_open=True), default=10.0, help="MSOM activity sharpness nu (default 10)"
     )
     ex.add_argument(
         "--object-pose", metavar="random|X,Y,Z,RX,RY,RZ", help="stand the object here (m, degrees; mujoco world)"
@@ -842,12 +785,12 @@ def build_parser() -> argparse.ArgumentParser:
     re.add_argument("--object", default="cube", help=OBJECT_HELP)
     mesh_scale(re)
     re.add_argument("--world", default="reference", help=f"one of {', '.join(WORLDS)} (default reference)")
-    re.add_argument("--landmarks", type=_landmark_count, default=0, help="tactile landmarks: a count or 'all'")
+    re.add_argument("--landmarks", type=landmark_count, default=0, help="tactile landmarks: a count or 'all'")
     re.add_argument("--mode", default="paper", choices=MODES, help="default paper")
-    re.add_argument("--seeds", type=_count(1, MAX_SEEDS), default=30, help="number of seeds (default 30)")
-    re.add_argument("--seed", type=_seed, default=0, help="first seed (default 0)")
-    re.add_argument("--epochs", type=_positive, default=50_000, help="epochs, stage 1 included (default 50000)")
-    re.add_argument("--representation-epochs", type=_non_negative, default=50, help="stage 1 epochs (default 50)")
+    re.add_argument("--seeds", type=count_in(1, MAX_SEEDS), default=30, help="number of seeds (default 30)")
+    re.add_argument("--seed", type=seed_number, default=0, help="first seed (default 0)")
+    re.add_argument("--epochs", type=positive_count, default=50_000, help="epochs, stage 1 included (default 50000)")
+    re.add_argument("--representation-epochs", type=non_negative_count, default=50, help="stage 1 epochs (default 50)")
     learner(re)
     re.add_argument("--out", type=Path, help="output folder (default runs/reach/...)")
     checkpoints(re, "output folder")
@@ -857,16 +800,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     ck = sub.add_parser("check-physics", help="agreement of the MuJoCo hand with the reference rules")
     common(ck)
-    ck.add_argument("--walk", type=_non_negative, default=2_000, help="random-walk actions (default 2000)")
-    ck.add_argument("--seed", type=_seed, default=0, help="seed of the walk (default 0)")
+    ck.add_argument("--walk", type=non_negative_count, default=2_000, help="random-walk actions (default 2000)")
+    ck.add_argument("--seed", type=seed_number, default=0, help="seed of the walk (default 0)")
     record(ck)
     outputs(ck)
     ck.set_defaults(run=cmd_check_physics)
 
     co = sub.add_parser("compile", help="run every state-action pair through MuJoCo into a cached table")
     common(co)
-    co.add_argument("--runs", type=_count(1, 1000), default=3, help="runs per pair: the nominal start, then perturbed")
-    co.add_argument("--seed", type=_seed, default=0, help="seed of the perturbations (default 0)")
+    co.add_argument(
+        "--runs", type=count_in(1, 1000), default=3, help="runs per pair: the nominal start, then perturbed"
+    )
+    co.add_argument("--seed", type=seed_number, default=0, help="seed of the perturbations (default 0)")
     co.add_argument("--out", type=Path, help="table file (default: the cache that --world table reads)")
     outputs(co)
     co.set_defaults(run=cmd_compile)
@@ -875,7 +820,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--quick", action="store_true", help="10 seeds, short runs: the same code paths in minutes")
     rp.add_argument("--out", type=Path, help="output folder (default runs/reproduce or runs/reproduce-quick)")
     rp.add_argument("--ray", metavar="ADDRESS|local", help="run on Ray: a cluster's address (or auto), or local")
-    rp.add_argument("--workers", type=_count(1, 1024), help="parallel runs (default: all cores)")
+    rp.add_argument("--workers", type=count_in(1, 1024), help="parallel runs (default: all cores)")
     rp.add_argument("--quiet", action="store_true", help="no progress bar")
     learner(rp, side=False)
     rp.set_defaults(run=cmd_reproduce)
@@ -891,9 +836,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="draw the object as the hand will know it: its locations, landmarks, collision parts, what repair changed",
     )
     mi.add_argument(
-        "--landmarks", type=_count(0, 100_000), default=4, help="landmarks drawn in the picture (default 4)"
+        "--landmarks", type=count_in(0, 100_000), default=4, help="landmarks drawn in the picture (default 4)"
     )
-    mi.add_argument("--seed", type=_seed, default=0, help="seed of the landmarks drawn (default 0)")
+    mi.add_argument("--seed", type=seed_number, default=0, help="seed of the landmarks drawn (default 0)")
     mi.set_defaults(run=cmd_mesh_info)
 
     idf = sub.add_parser("identify", help="learn a set of objects, then tell which one is under the hand")
@@ -907,44 +852,51 @@ def build_parser() -> argparse.ArgumentParser:
     idf.add_argument(
         "--pose", default="random", choices=("random", "same"), help="mujoco trials: each object's pose (random)"
     )
-    idf.add_argument("--landmarks", type=_count(0, 100_000), default=4, help="tactile landmarks per object (default 4)")
-    idf.add_argument("--trials", type=_count(1, 100_000), default=30, help="trials per object (default 30)")
-    idf.add_argument("--trial-seed", type=_seed, default=0, help="first trial seed (default 0: seeds 0 .. trials - 1)")
+    idf.add_argument(
+        "--landmarks", type=count_in(0, 100_000), default=4, help="tactile landmarks per object (default 4)"
+    )
+    idf.add_argument("--trials", type=count_in(1, 100_000), default=30, help="trials per object (default 30)")
+    idf.add_argument(
+        "--trial-seed", type=seed_number, default=0, help="first trial seed (default 0: seeds 0 .. trials - 1)"
+    )
     idf.add_argument("--policy", default="both", choices=("random", "active", "both"), help="default both")
     idf.add_argument("--learner", default="clone", choices=LEARNERS, help="the objects' models (default clone)")
-    idf.add_argument("--explore-steps", type=_positive, default=3_000, help="steps exploring each object (3000)")
+    idf.add_argument("--explore-steps", type=positive_count, default=3_000, help="steps exploring each object (3000)")
     idf.add_argument(
-        "--calibration-steps", type=_positive, default=50_000, help="tries counting outcomes per object (50000)"
+        "--calibration-steps", type=positive_count, default=50_000, help="tries counting outcomes per object (50000)"
     )
     idf.add_argument(
-        "--threshold", type=_real(0.0, 1.0, True, True), default=0.9999, help="belief at which a trial decides (0.9999)"
+        "--threshold",
+        type=real_in(0.0, 1.0, True, True),
+        default=0.9999,
+        help="belief at which a trial decides (0.9999)",
     )
     idf.add_argument(
         "--evidence",
-        type=_real(0.0, 1.0, low_open=True),
+        type=real_in(0.0, 1.0, low_open=True),
         default=0.5,
         help="weight of one try's evidence in the belief, in (0, 1] (0.5; 1: Bayes)",
     )
     idf.add_argument(
         "--localisation",
-        type=_real(0.0, 1.0),
+        type=real_in(0.0, 1.0),
         default=0.5,
         help="share of the learner's prediction against the object's outcome frequencies, in [0, 1] (0.5)",
     )
     idf.add_argument(
         "--max-steps",
-        type=_count(1, 1_000_000),
+        type=count_in(1, 1_000_000),
         default=300,
         help="tries at most per trial, and between fresh starts of the calibration walk (300)",
     )
     idf.add_argument(
         "--lift-every",
-        type=_count(0, 1_000_000),
+        type=count_in(0, 1_000_000),
         default=50,
         metavar="K",
         help="lift the hand and put it down elsewhere every K tries (50; 0: only at dead ends)",
     )
-    idf.add_argument("--model-seed", type=_seed, default=0, help="seed of the objects' landmarks and models")
+    idf.add_argument("--model-seed", type=seed_number, default=0, help="seed of the objects' landmarks and models")
     idf.add_argument("--models", type=Path, help=f"models' folder (default {IDENTIFY_MODELS})")
     idf.add_argument("--no-cache", action="store_true", help="learn the models afresh and keep them nowhere")
     idf.add_argument("--out", type=Path, help="write the result as JSON here")

@@ -6,7 +6,7 @@ import pytest
 import trimesh
 
 import studies.identify
-from studies.cli import MAX_COUNT, MAX_SEED_STEPS
+from studies.arguments import MAX_COUNT, MAX_SEED_STEPS
 
 
 def refused(r, *needles) -> None:
