@@ -119,9 +119,10 @@ def test_the_world_interface_imports_nothing_of_the_project():
 
 @pytest.mark.parametrize("package", FLOORS)
 def test_argument_parsing_lives_only_in_entry_points(package):
-    """The command line (``studies/cli.py``) and the scripts parse arguments; libraries take dataclasses."""
+    """The command line (``studies/cli.py`` and its argument types, ``studies/arguments.py``) and
+    the scripts parse arguments; libraries take dataclasses."""
     for path in sorted((ROOT / package).rglob("*.py")):
-        if path == ROOT / "studies" / "cli.py":
+        if path in (ROOT / "studies" / "cli.py", ROOT / "studies" / "arguments.py"):
             continue
         tree = ast.parse(path.read_text())
         names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
