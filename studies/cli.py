@@ -136,6 +136,15 @@ def _check_figure(path: Path, what: str) -> Path:
     return check_writable(path, what)
 
 
+def _fits_in_memory(seeds: int, per_seed: int, product: str, unit: str) -> None:
+    """Refuse a run whose per-step records (``seeds`` x ``per_seed``) would not fit in memory."""
+    if seeds * per_seed > MAX_SEED_STEPS:
+        raise UsageError(
+            f"{product} is {readable(seeds * per_seed)} {unit}, more than the {readable(MAX_SEED_STEPS)} one run "
+            "can hold in memory; split it into several runs (--seed picks up where one ended)"
+        )
+
+
 def _check_record(args: argparse.Namespace) -> None:
     """``--record``'s path checked (nothing made), before any work."""
     if getattr(args, "record", None) is not None:
@@ -168,12 +177,7 @@ def _world(args: argparse.Namespace, hand: str | None = None, placement=None, fr
 
 def explore_spec(args: argparse.Namespace) -> ExploreSpec:
     """The exploration ``haptics explore`` asks for."""
-    seed_steps = args.seeds * (args.steps + args.heldout_steps)
-    if seed_steps > MAX_SEED_STEPS:
-        raise UsageError(
-            f"--seeds x (--steps + --heldout-steps) is {seed_steps:,} seed-steps, more than the {MAX_SEED_STEPS:,} "
-            "one run can hold in memory; split it into several runs (--seed picks up where one ended)".replace(",", " ")
-        )
+    _fits_in_memory(args.seeds, args.steps + args.heldout_steps, "--seeds x (--steps + --heldout-steps)", "seed-steps")
     placement = read_pose(args.object_pose, args.seed, 1)
     heldout = read_pose(args.heldout_pose, args.seed, 2)
     overrides = {"nu": args.nu} if args.learner == "msom" else {}
@@ -297,12 +301,7 @@ def cmd_graph(args: argparse.Namespace) -> int:
 
 def reach_spec(args: argparse.Namespace) -> ReachSpec:
     """The goal-oriented run ``haptics reach`` asks for (the palm/finger hand)."""
-    if args.seeds * args.epochs > MAX_SEED_STEPS:
-        raise UsageError(
-            f"--seeds x --epochs is {readable(args.seeds * args.epochs)} seed-epochs, more than the "
-            f"{readable(MAX_SEED_STEPS)} one run can hold in memory; split it into several runs (--seed picks up "
-            "where one ended)"
-        )
+    _fits_in_memory(args.seeds, args.epochs, "--seeds x --epochs", "seed-epochs")
     config = ReachConfig(
         epochs=args.epochs,
         representation_epochs=args.representation_epochs,

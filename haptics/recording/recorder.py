@@ -165,6 +165,9 @@ class Recorder:
         self._d: list[np.ndarray] = []
         self._steps_done = 0
         self._closed = False
+        self._side: int | None = None  # the learner's side x side units, from its first step
+        self._seeds = 1
+        self._stretched = False  # the hit map's row stretch logged
 
     def _open(self, scene: Scene, curved: bool = False) -> None:
         """Start the file on the layout of this command for an object ``scene`` (its own
@@ -278,7 +281,7 @@ class Recorder:
         self._buffer("x").add(t, time, view.x[b].astype(np.float32))
         self._buffer("activity").add(t, time, view.pattern[b].astype(np.float32))
         self._buffer("winner").add(t, time, int(view.winner[b]))
-        if not hasattr(self, "_side"):
+        if self._side is None:  # the first step: the learner's size is known now
             self._side = math.isqrt(view.pattern.shape[1])
             self._seeds = len(view.hit)
             self._legends(self._side)
@@ -327,7 +330,7 @@ class Recorder:
         hits = np.ascontiguousarray(counts.T, dtype=np.float32)  # a row per location, a column per unit
         top = max(float(hits.max()), 1.0)
         rec.log("msom/hit_map", rr.DepthImage(hits, meter=1.0, colormap="viridis", depth_range=[0.0, top]))
-        if not getattr(self, "_stretched", False):  # rows drawn taller: readable for any learner's units
+        if not self._stretched:  # rows drawn taller: readable for any learner's units
             rec.log("msom/hit_map", rr.Transform3D(scale=[1.0, hit_map_stretch(*hits.shape), 1.0]), static=True)
             self._stretched = True
         rows, names = self._drawn.row_names
@@ -493,7 +496,7 @@ class Recorder:
         hits, d = np.array(self._hits), np.array(self._d)
         first = len(hits) - len(steps)
         held = np.array([p == "held-out" for p in phases])
-        whos = ("hand", "mean") if getattr(self, "_seeds", 1) > 1 else ("hand",)
+        whos = ("hand", "mean") if self._seeds > 1 else ("hand",)
         for name, values in (("p_max", hits), ("d_geodesic", d)):
             cum = np.vstack([np.zeros((1, 2)), np.cumsum(values, axis=0)])
             ends = np.arange(first + 1, len(values) + 1)

@@ -26,7 +26,10 @@ def refused(r, *needles) -> None:
         (["explore", "--map-side", "100000"], ["--map-side", "at most 200"]),
         (["explore", "--scale", "inf"], ["--scale"]),
         (["explore", "--seed", str(2**40)], ["--seed"]),
-        (["explore", "--seeds", "10000", "--steps", str(MAX_COUNT)], ["seed-steps", "split it"]),
+        (
+            ["explore", "--seeds", "10000", "--steps", str(MAX_COUNT)],
+            ["seed-steps, more than the 200 000 000", "split it"],
+        ),
         (["reach", "--seeds", "10000", "--epochs", str(MAX_COUNT)], ["seed-epochs"]),
         (["identify", "--threshold", "1"], ["--threshold", "(0, 1)"]),
         (["identify", "--evidence", "0"], ["--evidence"]),
