@@ -1,20 +1,24 @@
-"""Benchmark: physical actions per second, on one core against the physics-only bound, and
-on every core against one.
+"""Benchmark: physical actions per second on one core, the physics as it was before its cheaper
+steps against the physics now, in the same run; then on every core against one.
 
-The bound is measured in the same run: the physics steps the world actually took per action,
-times the time of one raw ``mj_step`` on the same scene (the hand resting on the cube). The
-ratio says how much of the time is physics, not Python. Then the same batch of hands is run
-with one thread and with one per core (``--threads``), and the two runs' final physics states
-are compared bit for bit. For the palm/finger hand, its controller (``TouchHands``, which reads
-its skin along every translation) is timed against the open-loop hands (``PhysicalHands``) on
-the same actions in the same process. Usage:
-    python scripts/bench_physics.py [--actions N] [--batch 1 32] [--threads N] [--object cube]
-        [--hand articulated|unarticulated]
+Before: the object a mesh geom (a polycube one box per cell), every hold its full length. Now:
+the object's boxes as box geoms, a settled hand's hold ended early (``scene.SceneConfig.
+primitives``, ``motion.MotionConfig.hold_min``). Both run the same uniformly random actions from
+the RL start, one thread, in turn, the best CPU time of ``--repeats`` kept. For each: the physics
+steps the hands took per action, one raw ``mj_step`` of the resting hand, their product's bound
+on actions per second (how much of the time is physics, not Python), and MuJoCo's own stage
+timers (``mjData.timer``: collision, constraints, the whole step) with the resting hand's
+contacts and constraint rows. Then the same batch of hands is run with one thread and with one
+per core (``--threads``, wall clock), and the two runs' final physics states are compared bit for
+bit. Usage:
+    python scripts/bench_physics.py [--actions N] [--batch 1 32] [--threads N] [--objects cube cuboid]
+        [--hand articulated|unarticulated] [--repeats 3]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 
@@ -25,7 +29,7 @@ os.environ.setdefault("MUJOCO_GL", "disable")
 
 from haptics.objects import parse_object
 from haptics.physics import PhysicalHands
-from haptics.physics.hands import cores
+from haptics.physics.hands import PhysicsConfig, cores
 from haptics.physics.kinds import physical_hands
 from haptics.rules import rules_for
 
@@ -41,20 +45,67 @@ def raw_step_seconds(hands: PhysicalHands, steps: int = 20_000) -> float:
     return (time.perf_counter() - start) / steps
 
 
+BEFORE = "before"
+AFTER = "now"
+
+
+def configs() -> dict[str, PhysicsConfig]:
+    """The physics as it was before the cheaper steps (the box as a mesh geom, a polycube as one
+    box per cell, every hold its full ``hold_time``) and as it is: the same hand."""
+    now = PhysicsConfig()
+    before = dataclasses.replace(
+        now,
+        scene=dataclasses.replace(now.scene, primitives=False),
+        motion=dataclasses.replace(now.motion, hold_min=now.motion.hold_time),
+    )
+    return {BEFORE: before, AFTER: now}
+
+
+STAGES = (
+    ("collision", mujoco.mjtTimer.mjTIMER_POS_COLLISION),
+    ("  narrow phase", mujoco.mjtTimer.mjTIMER_COL_NARROW),
+    ("make constraints", mujoco.mjtTimer.mjTIMER_POS_MAKE),
+    ("solve constraints", mujoco.mjtTimer.mjTIMER_CONSTRAINT),
+    ("kinematics", mujoco.mjtTimer.mjTIMER_POS_KINEMATICS),
+    ("whole step", mujoco.mjtTimer.mjTIMER_STEP),
+)
+"""MuJoCo's stage timers (``mjData.timer``) that ``stage_times`` reports."""
+
+
+def stage_times(hands: PhysicalHands, steps: int = 5000) -> tuple[dict[str, float], int, int]:
+    """Microseconds per step in each of MuJoCo's ``STAGES`` for the resting hand (the timers run
+    only with a time callback, which costs a little in every stage), its contacts and constraint rows."""
+    m = hands.models[0]
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, hands.state[0], mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    hands._hold(d, hands.poses[0])
+    mujoco.set_mjcb_time(time.perf_counter)
+    try:
+        mujoco.mj_step(m, d, nstep=steps)
+    finally:
+        mujoco.set_mjcb_time(None)
+    out = {name: d.timer[t].duration / max(1, d.timer[t].number) * 1e6 for name, t in STAGES}
+    return out, int(d.ncon), int(d.nefc)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--actions", type=int, default=9000, help="actions in all, per configuration")
+    parser.add_argument("--actions", type=int, default=6000, help="actions in all, per configuration")
     parser.add_argument("--batch", type=int, nargs="+", default=[1, 32], help="hands stepped together")
     parser.add_argument("--threads", type=int, default=cores(), help="threads of the parallel run (default: cores)")
-    parser.add_argument("--object", default="cube")
+    parser.add_argument("--objects", nargs="+", default=["cube", "cuboid"])
     parser.add_argument("--hand", default="articulated", choices=("articulated", "unarticulated"))
+    parser.add_argument("--repeats", type=int, default=3, help="runs of each configuration, the best taken")
     args = parser.parse_args()
-    obj = parse_object(args.object)
-    for batch in args.batch:
-        bench(obj, batch, max(1, args.actions // batch), args.hand)
+    physics = configs()
+    for name in args.objects:
+        obj = parse_object(name)
+        for batch in args.batch:
+            compare(obj, batch, max(1, args.actions // batch), args.hand, physics, args.repeats)
+    obj = parse_object(args.objects[0])
     batch = max(args.batch)
     actions = max(1, args.actions // batch)
-    print(f"physics {obj.name}, {batch} hands x {actions} actions: 1 thread against {args.threads}")
+    print(f"physics {obj.name}, {batch} hands x {actions} actions: 1 thread against {args.threads} (wall clock)")
     one_rate, one_state = run(obj, batch, actions, 1, args.hand)
     many_rate, many_state = run(obj, batch, actions, args.threads, args.hand)
     print(f"  1 thread             {one_rate:8.0f} actions/s")
@@ -63,11 +114,11 @@ def main() -> None:
     print(f"  final physics states equal to the bit: {np.array_equal(one_state, many_state)}")
 
 
-def _hands(obj, batch: int, threads: int, hand: str, kind=None) -> tuple[PhysicalHands, int]:
-    """``batch`` hands of the named ``hand`` (of class ``kind``, default the hand's own) placed at
-    the RL start, and their number of actions."""
+def _hands(obj, batch: int, threads: int, hand: str, kind=None, config=None) -> tuple[PhysicalHands, int]:
+    """``batch`` hands of the named ``hand`` (of class ``kind``, default the hand's own; physics
+    ``config``) placed at the RL start, and their number of actions."""
     rules = rules_for(hand, obj)
-    hands = (kind or physical_hands(hand))(obj, [()] * batch, threads=threads)
+    hands = (kind or physical_hands(hand))(obj, [()] * batch, config=config, threads=threads)
     hands.place([rules.start()] * batch)
     return hands, len(rules.actions)
 
@@ -82,36 +133,42 @@ def run(obj, batch: int, actions: int, threads: int, hand: str = "articulated") 
     return actions * batch / (time.perf_counter() - start), hands.state.copy()
 
 
-def timed(obj, batch: int, actions: int, hand: str, kind=None) -> tuple[PhysicalHands, float, int]:
-    """One core: the hands after ``actions`` random actions each, the wall time, the physics steps."""
-    hands, n_actions = _hands(obj, batch, 1, hand, kind)
+def timed(obj, batch: int, actions: int, hand: str, kind=None, config=None) -> tuple[PhysicalHands, float, int]:
+    """One core: the hands after ``actions`` random actions each, the CPU time, the physics steps."""
+    hands, n_actions = _hands(obj, batch, 1, hand, kind, config)
     rng = np.random.default_rng(0)
     steps0 = hands.stats.physics_steps
-    start = time.perf_counter()
+    start = time.process_time()
     for _ in range(actions):
         hands.act(rng.integers(n_actions, size=batch))
-    return hands, time.perf_counter() - start, hands.stats.physics_steps - steps0
+    return hands, time.process_time() - start, hands.stats.physics_steps - steps0
 
 
-def bench(obj, batch: int, actions: int, hand: str = "articulated") -> None:
-    hands, wall, steps = timed(obj, batch, actions, hand)
+def compare(obj, batch: int, actions: int, hand: str, physics: dict[str, PhysicsConfig], repeats: int) -> None:
+    """The same random actions under each physics configuration, on one core, in turn
+    (``repeats`` rounds, the best CPU time of each kept): rates, bounds and stage times."""
     n = actions * batch
-    steps_per_action = steps / n
-    t_step = raw_step_seconds(hands)
-    bound = 1.0 / (steps_per_action * t_step)
-    rate = n / wall
-    s = hands.stats
-    print(f"physics {obj.name}, {batch} {hand} hand(s) x {actions} uniformly random actions, one core")
-    shares = f"allowed {s.allowed / s.actions:.2f}, blocked {s.blocked / s.actions:.2f}"
-    print(f"  {shares}, lost contact {s.lost_contact / s.actions:.2f}, faults {s.faults}")
-    print(f"  physics steps per action {steps_per_action:.1f}; raw mj_step {t_step * 1e6:.1f} us")
-    print(f"  physics-only bound   {bound:8.0f} actions/s")
-    print(f"  measured             {rate:8.0f} actions/s")
-    print(f"  ratio measured / bound: {rate / bound:.2f}")
-    if hand == "articulated":
-        _, open_wall, _ = timed(obj, batch, actions, hand, PhysicalHands)
-        print(f"  open-loop hands      {n / open_wall:8.0f} actions/s (the same actions)")
-        print(f"  ratio controller / open loop: {open_wall / wall:.2f}")
+    best: dict[str, tuple[PhysicalHands, float, int]] = {}
+    for _ in range(repeats):
+        for label, config in physics.items():
+            got = timed(obj, batch, actions, hand, config=config)
+            if label not in best or got[1] < best[label][1]:
+                best[label] = got
+    print(f"physics {obj.name}, {batch} {hand} hand(s) x {actions} uniformly random actions, one core (CPU time)")
+    rates = {}
+    for label, (hands, cpu, steps) in best.items():
+        s = hands.stats
+        t_step = raw_step_seconds(hands)
+        steps_per_action = steps / n
+        rates[label] = rate = n / cpu
+        bound = 1.0 / (steps_per_action * t_step)
+        stages, ncon, nefc = stage_times(hands)
+        print(f"  {label}: allowed {s.allowed / s.actions:.2f}, blocked {s.blocked / s.actions:.2f}, faults {s.faults}")
+        print(f"    physics steps per action {steps_per_action:.1f}; raw mj_step {t_step * 1e6:.1f} us")
+        print(f"    {rate:8.0f} actions/s against a physics-only bound of {bound:.0f} (ratio {rate / bound:.2f})")
+        timers = ", ".join(f"{k.strip()} {v:.2f}" for k, v in stages.items())
+        print(f"    stage times, us per step (timers on): {timers}; {ncon} contacts, {nefc} constraint rows")
+    print(f"  ratio {AFTER} / {BEFORE}: {rates[AFTER] / rates[BEFORE]:.2f}")
 
 
 if __name__ == "__main__":

@@ -61,6 +61,7 @@ from studies.specs import (
 )
 from studies.summaries import explore_table, reach_table
 from studies.sweep import BadSweep
+from studies.workers import explore_split
 
 if TYPE_CHECKING:
     from haptics.recording import Recorder
@@ -206,6 +207,30 @@ def _explore_checkpoint(args: argparse.Namespace, spec: ExploreSpec, factory: Wo
     return Checkpoint(check_directory(folder, "checkpoint folder"))
 
 
+def _explore_workers(args: argparse.Namespace, spec: ExploreSpec) -> int:
+    """How many processes the run's seeds are split over (``--workers``, default 1); a split run
+    cannot record, checkpoint or resume."""
+    if args.workers is None or args.workers == 1:
+        return 1
+    if args.record is not None or args.resume is not None or args.checkpoint not in (None, "none"):
+        raise BadSpec("--workers: a run split over processes writes no recording and no checkpoint, "
+                      "and resumes none: give --workers 1")  # fmt: skip
+    return min(args.workers, len(spec.seeds))
+
+
+def _explore_split(args: argparse.Namespace, spec: ExploreSpec, factory: WorldFactory, workers: int, out) -> int:
+    """``cmd_explore`` with the seeds split over ``workers`` processes."""
+    if _explore_checkpoint(args, spec, factory) is not None:
+        note(f"haptics explore: {workers} processes, no checkpoint (--workers 1 for a run that can be resumed)")
+    desc = f"explore {factory.obj.name} x{len(spec.seeds)} seeds, {workers} processes"
+    with progress_bar(spec.config.total_steps, desc, not args.quiet) as tick, interruptible() as stop:
+        outcome = explore_split(spec, workers, factory, progress=tick, stop=stop)
+    if outcome.interrupted:
+        print("haptics explore: interrupted (a run split over processes saves nothing)", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    return _explore_outputs(args, outcome.summary, out)
+
+
 def cmd_explore(args: argparse.Namespace) -> int:
     out = args.out
     if args.resume is not None:
@@ -229,6 +254,9 @@ def cmd_explore(args: argparse.Namespace) -> int:
                 f"{checkpoint.directory}"
             )
     factory.prepare()  # a physics table compiled before the run's steps: Ctrl-C stops it at once
+    workers = _explore_workers(args, spec)
+    if workers > 1:
+        return _explore_split(args, spec, factory, workers, out)
     context = explore_context(spec, factory)
     config = spec.config.as_dict()
     recorder = _recorder(args, "explore", {**context, "seeds": list(spec.seeds), "config": config})
@@ -256,7 +284,11 @@ def cmd_explore(args: argparse.Namespace) -> int:
             print(f"haptics explore: interrupted; resume with: haptics explore --resume {outcome.checkpoint.directory}",
                   file=sys.stderr)  # fmt: skip
         return EXIT_INTERRUPTED
-    summary = outcome.summary
+    return _explore_outputs(args, outcome.summary, out, recorder)
+
+
+def _explore_outputs(args: argparse.Namespace, summary: dict, out, recorder=None) -> int:
+    """Write and print an exploration's summary."""
     if out is not None:
         _write_json(out, summary)
     if args.json:
@@ -771,6 +803,12 @@ def build_parser() -> argparse.ArgumentParser:
         f"world of {LONG_EXPLORE} seed-steps or more)",
     )
     checkpoints(ex, "checkpoint folder")
+    ex.add_argument(
+        "--workers",
+        type=count_in(1, 1024),
+        help="processes the seeds are split over, one per core at most (default 1); the same figures, "
+        "no recording and no checkpoint",
+    )
     record(ex)
     outputs(ex)
     ex.set_defaults(run=cmd_explore)

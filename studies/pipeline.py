@@ -92,7 +92,8 @@ class ExploreOutcome:
 
     summary: dict | None
     result: ExploreResult | None
-    world: World
+    world: World | None
+    """The world it ran in (None: split over worker processes, each with its own)."""
     interrupted: bool = False
     checkpoint: Checkpoint | None = None
 

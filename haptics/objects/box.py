@@ -146,6 +146,11 @@ class Box:
         """Whether unit cell ``cell`` (integer cell indices) belongs to the object."""
         return all(0 <= cell[i] < self.size[i] for i in range(3))
 
+    def boxes(self) -> list[tuple[Vec, Vec]]:
+        """The object as boxes of cells that partition it, each ``(low, high)`` in cell indices
+        (``high`` exclusive): a box is one."""
+        return [((0, 0, 0), tuple(self.size))]
+
     def inside(self, point: Vec) -> bool:
         """Whether ``point`` (doubled) lies in the object's interior or on a face between two of
         its cells: no hand segment can be centred there. Surface squares and air are not."""

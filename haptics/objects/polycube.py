@@ -8,6 +8,9 @@ import numpy as np
 
 from haptics.objects.box import FACES, BadObject, Box, Location, Vec
 
+BOX_SEARCH_BUDGET = 20_000
+"""Boxes tried in the search for a polycube's fewest boxes (``Polycube.boxes``)."""
+
 
 class Polycube(Box):
     """An object made of unit cells glued face to face (an L, a T, stairs, an open box...).
@@ -63,6 +66,54 @@ class Polycube(Box):
 
     def solid(self, cell: Vec) -> bool:
         return cell in self.cells
+
+    def boxes(self, budget: int = BOX_SEARCH_BUDGET) -> list[tuple[Vec, Vec]]:
+        """The fewest boxes of cells that partition the cells exactly, each ``(low, high)``
+        (``high`` exclusive), in a fixed order.
+
+        A search: the lowest cell not yet covered is the low corner of its box, so the boxes
+        starting there are tried (the largest first) and the search goes on from each. Exact
+        within ``budget`` boxes tried; beyond it, the best partition found (the first found is
+        the greedy one: the largest box at each lowest cell)."""
+        cells = self.cells
+        best: list[list[tuple[Vec, Vec]]] = []
+        tried = 0
+
+        def starting_at(low: Vec, free: frozenset) -> list[tuple[Vec, Vec]]:
+            out = []
+            x0, y0, z0 = low
+            x1 = x0
+            while (x1, y0, z0) in free:
+                x1 += 1
+            for x in range(x1, x0, -1):
+                y1 = y0
+                while all((i, y1, z0) in free for i in range(x0, x)):
+                    y1 += 1
+                for y in range(y1, y0, -1):
+                    z1 = z0
+                    while all((i, j, z1) in free for i in range(x0, x) for j in range(y0, y)):
+                        z1 += 1
+                    for z in range(z1, z0, -1):
+                        out.append((low, (x, y, z)))
+            return sorted(out, key=lambda b: -np.prod(np.subtract(b[1], b[0])))
+
+        def search(free: frozenset, chosen: list[tuple[Vec, Vec]]) -> None:
+            nonlocal tried
+            if not free:
+                if not best or len(chosen) < len(best[0]):
+                    best[:] = [list(chosen)]
+                return
+            if best and (len(chosen) + 1 >= len(best[0]) or tried >= budget):
+                return
+            low = min(free)
+            for box in starting_at(low, free):
+                tried += 1
+                (x0, y0, z0), (x1, y1, z1) = box
+                inner = {(i, j, k) for i in range(x0, x1) for j in range(y0, y1) for k in range(z0, z1)}
+                search(free - inner, [*chosen, box])
+
+        search(frozenset(cells), [])
+        return best[0]
 
     def rotations(self) -> list[np.ndarray]:
         """The proper rotations (about the bounding box's centre) that map the cells onto themselves."""

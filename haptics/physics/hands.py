@@ -224,6 +224,10 @@ class PhysicalHands:
         self.n_steps = self._ctrl.shape[1]
         self._n_early = min(self.n_steps, max(1, round(config.early_check / config.scene.timestep)))
         self._n_read = max(1, round(config.motion.read_time / config.scene.timestep))
+        hold = round(config.motion.hold_time / config.scene.timestep)  # every motion ends with its hold
+        check = max(self._n_read, config.motion.settled_steps, round(config.motion.hold_min / config.scene.timestep))
+        self._n_settle = self.n_steps - hold + check if check < hold else self.n_steps
+        """The physics step at which hands whose servos have settled end their hold."""
         self.nstate = mujoco.mj_stateSize(m, STATE)
         self.state = np.zeros((len(self.models), self.nstate))
         self._good = np.zeros_like(self.state)
@@ -249,7 +253,9 @@ class PhysicalHands:
         """The sensor readings over the last ``read_time`` of the latest placement's settle."""
         self.readings: tuple[np.ndarray, np.ndarray] | None = None
         """For observers: the hands of the last ``act`` and their sensor readings per physics step
-        ``[k, n_steps, nsensordata]`` (NaN after a blocked hand stopped)."""
+        ``[k, n_steps, nsensordata]`` (NaN after a hand stopped: blocked, or settled early)."""
+        self.ran = np.zeros(0, dtype=np.int64)
+        """For observers: the physics steps each motion of the last ``act`` ran (its rows)."""
         self._scratch: dict[int, mujoco.MjData] = {}
         self.placement = Placement()
         """Where the object stands; the hands' poses are kept in the object's frame."""
@@ -520,6 +526,40 @@ class PhysicalHands:
             blocked |= e_hinge > mc.blocked_hinge
         return blocked
 
+    def _settled(self, idx: np.ndarray, sensed: np.ndarray, targets: np.ndarray, hinge0: np.ndarray) -> np.ndarray:
+        """Per hand (positions ``idx`` in this action's rows), whether it has settled at its target
+        over the last ``settled_steps`` of sensor rows ``sensed`` ``[k, t, nsensordata]`` (the
+        servo targets ``targets`` ``[k, t, nu]`` of those steps): the palm's and finger's speeds,
+        the palm's spin and every servo's tracking error under ``MotionConfig``'s tolerances, at
+        every one of those steps; and each pad's touch, over the ``read_time`` its bit is read
+        from, firmly on or off at every step (``settled_touch``). The hand's own senses only."""
+        mc, s, k = self.config.motion, self._s, self.config.motion.settled_steps
+        touch = sensed[:, -self._n_read :, self._touch_index]  # what the touch bits will be read from
+        firm = ((touch > mc.settled_touch * mc.touch_threshold).all(axis=1)
+                | (touch < mc.touch_threshold / mc.settled_touch).all(axis=1)).all(axis=1)  # fmt: skip
+        sensed, targets = sensed[:, -k:], targets[:, -k:]
+        speed = np.linalg.norm(sensed[..., s["palm_vel"]], axis=-1) / self.cell
+        spin = np.linalg.norm(sensed[..., s["palm_gyro"]], axis=-1)
+        e_pos, e_rot = self._pose_errors(idx, sensed, targets)
+        calm = (speed <= mc.settled_speed) & (spin <= mc.settled_spin)
+        calm &= (np.linalg.norm(e_pos, axis=-1) / self.cell <= mc.settled_error) & (e_rot <= mc.settled_error)
+        if self.FINGER:
+            calm &= np.linalg.norm(sensed[..., s["finger_vel"]], axis=-1) / self.cell <= mc.settled_speed
+            hinge = sensed[..., self._hinge_index] - (hinge0[:, None] + targets[..., 6])
+            calm &= np.abs(hinge) <= mc.settled_hinge
+        return calm.all(axis=1) & firm
+
+    def _may_end_early(self, idx: np.ndarray) -> np.ndarray:
+        """Per hand (positions ``idx`` in this action's rows), whether its hold may end once it
+        has settled: on a box, every motion's."""
+        return np.ones(len(idx), bool)
+
+    def last_readings(self, positions: np.ndarray, k: int) -> np.ndarray:
+        """The last ``k`` sensor rows ``[n, k, nsensordata]`` each motion of the last ``act`` ran
+        (hands at ``positions`` of its rows; a settled hand's hold ends early: ``ran``)."""
+        rows = self.ran[positions][:, None] - k + np.arange(k)
+        return self.readings[1][np.asarray(positions)[:, None], rows]
+
     def _cuts(self, i: int, action: int) -> tuple[int, ...]:
         """The physics steps, within ``action`` of the hand at position ``i`` of this action's
         rows, after which the controller reads its sensors and may steer the rest of the motion
@@ -575,18 +615,21 @@ class PhysicalHands:
         start = self.state[rows]
         n1 = self._n_early
         sensors = np.full((len(rows), self.n_steps, self.models[0].nsensordata), np.nan)
+        ran = np.full(len(rows), self.n_steps)  # physics steps each motion ran
         blocked = np.zeros(len(rows), bool)
         final = start.copy()
         paths: list[list[np.ndarray]] = [[] for _ in rows]
         warned = False
-        schedules: dict[tuple[int, ...], list[int]] = {}
+        schedules: dict[tuple[tuple[int, ...], bool], list[int]] = {}
+        may_settle = self._may_end_early(np.arange(len(rows)))
         for i, a in enumerate(acts.tolist()):  # hands with the same pieces are stepped together
-            cuts = tuple(sorted({c for c in self._cuts(i, a) if 0 < c < self.n_steps} | {self.n_steps}))
-            schedules.setdefault(cuts, []).append(i)
-        for cuts, group in schedules.items():
+            own = tuple(sorted({c for c in self._cuts(i, a) if 0 < c < self.n_steps}))
+            schedules.setdefault((own, bool(may_settle[i])), []).append(i)
+        for (own, settles), group in schedules.items():
             live, done = np.array(group), 0  # the hands still moving
+            cuts = sorted(set(own) | ({self._n_settle} if settles else set()) | {self.n_steps})
             for cut in cuts:
-                if done:
+                if done in own:  # the controller's own cuts (not the settle check) steer
                     self._steer(live, rows, acts, done, sensors[live, :done], final[live])
                 models = self._models(rows[live], acts[live], done)
                 states, part, w = self._rollout(models, final[live], ctrl[live, done:cut])
@@ -597,15 +640,24 @@ class PhysicalHands:
                     paths[i].append(states[j])
                 if done < n1 <= cut:  # the early check: blocked hands stop here
                     blocked[live] = self._tracking_error(live, part, targets[live, done:cut], hinge0[live])
-                    live = live[~blocked[live] & np.isfinite(states[:, -1]).all(axis=1)]
+                    kept = ~blocked[live] & np.isfinite(states[:, -1]).all(axis=1)
+                    ran[live[~kept]] = cut
+                    live = live[kept]
+                if settles and cut == self._n_settle and live.size:  # settled hands end their hold here
+                    calm = self._settled(live, sensors[live, :cut], targets[live, :cut], hinge0[live])
+                    calm &= self._may_end_early(live)
+                    ran[live[calm]] = cut
+                    live = live[~calm]
                 done = cut
                 if not live.size:
                     break
         moved = np.flatnonzero(~blocked & np.isfinite(final).all(axis=1))
-        if moved.size and n1 < self.n_steps:
-            late = self._tracking_error(moved, sensors[moved, n1:], targets[moved, n1:], hinge0[moved])
-            blocked[moved] = late
+        for end in np.unique(ran[moved]).tolist():  # the rest of each motion, as far as it ran
+            idx = moved[ran[moved] == end]
+            if n1 < end:
+                blocked[idx] = self._tracking_error(idx, sensors[idx, n1:end], targets[idx, n1:end], hinge0[idx])
         self.readings = (rows, sensors)
+        self.ran = ran
         mc, s = self.config.motion, self._s
         features_of: dict[int, SlipFeatures] = {}
         moved_now: list[int] = []
@@ -625,7 +677,8 @@ class PhysicalHands:
                 self.stats.blocked += 1
                 out[b] = self._refused(b, "blocked")
                 continue
-            tail = sensors[i, -self._n_read :]
+            end = int(ran[i])
+            tail = sensors[i, end - self._n_read : end]
             contacts = tuple(int(f > mc.touch_threshold) for f in tail[:, self._touch_index].mean(axis=0))
             if not any(contacts):
                 self.stats.lost_contact += 1
@@ -635,13 +688,13 @@ class PhysicalHands:
             self.poses[b] = self._pose_after(b, ends[i], i)
             if self.FINGER:
                 # The measured angle before the move (the state vector is time, then qpos), then per step.
-                hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :, s["bend"]][:, 0]])
-                finger_vel = sensors[i, :, s["finger_vel"]]
+                hinge = np.concatenate([[start[i][1 + self._bend]], sensors[i, :end, s["bend"]][:, 0]])
+                finger_vel = sensors[i, :end, s["finger_vel"]]
             else:
-                hinge, finger_vel = np.zeros(self.n_steps + 1), np.zeros((self.n_steps, 3))
+                hinge, finger_vel = np.zeros(end + 1), np.zeros((end, 3))
             features = integrate(
-                sensors[i, :, s["palm_vel"]],
-                sensors[i, :, s["palm_gyro"]],
+                sensors[i, :end, s["palm_vel"]],
+                sensors[i, :end, s["palm_gyro"]],
                 finger_vel,
                 hinge,
                 self.config.scene.timestep,

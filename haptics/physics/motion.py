@@ -41,6 +41,24 @@ class MotionConfig:
     """Palm orientation tracking error, in radians, above which a move counts as blocked."""
     blocked_hinge: float = 0.35
     """Hinge tracking error, in radians, above which a move counts as blocked."""
+    hold_min: float = 0.02
+    """The shortest hold, in seconds: a hand whose servos have settled (``settled_*``) by then
+    ends its action there; the others hold for ``hold_time``."""
+    settled_steps: int = 3
+    """Physics steps at the end of ``hold_min`` over which a settled hand stays under every
+    ``settled_*`` tolerance."""
+    settled_speed: float = 0.2
+    """The palm's and the finger's speed, in cells per second, under which a hand is settled."""
+    settled_spin: float = 0.3
+    """The palm's angular speed, in rad/s, under which a hand is settled."""
+    settled_error: float = 0.01
+    """The palm servos' tracking error, in cells and radians, under which a hand is settled."""
+    settled_hinge: float = 0.05
+    """The hinge servo's tracking error, in radians, under which a hand is settled."""
+    settled_touch: float = 2.0
+    """A settled hand's pads touch firmly or not at all over the hold's last ``read_time``: each
+    pad's touch above this many times ``touch_threshold`` at every step, or below its inverse
+    times it (else the hold runs its full length, and the touch bit is read after it)."""
     touch_threshold: float = 0.02
     """Touch reading, in newtons, above which a pad counts as touching."""
     settle_time: float = 0.5

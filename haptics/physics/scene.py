@@ -1,7 +1,9 @@
 """The MuJoCo scene: the hand of ``assets/mjcf/hand.xml`` attached beside an object mesh.
 
-Built with ``mujoco.MjSpec``: the object is a mesh geom made by trimesh, each tactile landmark
-a thin patch geom of its own, flush with its square. The object's frame is the world frame.
+Built with ``mujoco.MjSpec``: the object is drawn as a mesh made by trimesh and collides as
+primitives where it is made of boxes (a box, a polycube) or as its convex parts; each tactile
+landmark is a thin patch geom of its own, flush with its square. The object's frame is the
+world frame.
 """
 
 from __future__ import annotations
@@ -75,6 +77,10 @@ class SceneConfig:
     """Distance, in metres, within which a pad's contact with a patch is reported. The patch's
     ``margin`` is 0 and this is its ``gap``: contacts in [margin, margin + gap) are detected but
     excluded from the solver, so a patch is sensed and never pushes."""
+    primitives: bool = True
+    """A box or a polycube collides as box geoms (one for a box, the fewest that partition a
+    polycube's cells); False: a box as its mesh and a polycube as one box per cell (as before
+    the primitives: the same hand, each step about a quarter dearer; for benchmarks)."""
     compliance: Compliance = dataclasses.field(default_factory=Compliance)
     """The palm servo of translations on curved objects (``compliant``); every other motion, and
     every motion on a box, has the stiff servo of ``assets/mjcf/hand.xml``."""
@@ -155,21 +161,28 @@ def build_spec(obj: Box, landmarks: Sequence[int], config: SceneConfig, finger: 
 
     mesh = box_mesh(obj, config.cell)
     spec.add_mesh(name="object", uservert=mesh.vertices.ravel().tolist(), userface=mesh.faces.ravel().tolist())
+    # The object is drawn as its mesh and collides as boxes: one for a box, the fewest that
+    # partition a polycube's cells (MuJoCo collides a mesh as its convex hull, and a box geom is
+    # cheaper to collide than a mesh of the same shape).
     concave = isinstance(obj, Polycube)
-    # MuJoCo collides a mesh as its convex hull: a polycube collides as its cells instead
-    body = _object_body(spec, collides=not concave)
-    if concave:
-        half = config.cell / 2
-        for i, c in enumerate(sorted(obj.cells)):
-            body.add_geom(
-                name=f"object_cell{i}",
-                type=mujoco.mjtGeom.mjGEOM_BOX,
-                pos=((np.array(c, dtype=np.float64) + 0.5) * config.cell).tolist(),
-                size=[half, half, half],
-                rgba=[0.55, 0.6, 0.7, 0.0],
-                friction=[0.5, 0.005, 0.0001],
-                group=3,
-            )
+    body = _object_body(spec, collides=not (config.primitives or concave))
+    if config.primitives:
+        boxes = obj.boxes()
+    elif concave:
+        boxes = [(c, tuple(int(x) + 1 for x in c)) for c in sorted(obj.cells)]
+    else:
+        boxes = []
+    for i, (low, high) in enumerate(boxes):
+        low, high = np.array(low, dtype=np.float64) * config.cell, np.array(high, dtype=np.float64) * config.cell
+        body.add_geom(
+            name=f"object_part{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=((low + high) / 2).tolist(),
+            size=((high - low) / 2).tolist(),
+            rgba=[0.55, 0.6, 0.7, 0.0],
+            friction=[0.5, 0.005, 0.0001],
+            group=3,
+        )
     half = config.landmark_size / 2
     for j, loc_id in enumerate(landmarks):
         loc = obj.locations[loc_id]

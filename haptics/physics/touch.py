@@ -146,6 +146,11 @@ class TouchHands(PhysicalHands):
             return (self._n_early, *self._walk_cuts)
         return (self._n_early,)  # a stiff slide feels for a curve at the early check
 
+    def _may_end_early(self, idx: np.ndarray) -> np.ndarray:
+        """Stiff motions end their hold once settled; compliant ones (on a curved surface the pad
+        lies down during the hold, and a flat pad on a faceted surface chatters) hold it all."""
+        return ~self._pressing[idx]
+
     def feels_curve(
         self, sensed: np.ndarray, normals: np.ndarray, centres: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -325,7 +330,7 @@ class TouchHands(PhysicalHands):
     def _moved(self, rows: np.ndarray, moved: np.ndarray) -> None:
         if moved.size:
             bs = rows[moved]
-            self._learn(bs, [self.poses[b] for b in bs], self.readings[1][moved, -SKIN_STEPS:])
+            self._learn(bs, [self.poses[b] for b in bs], self.last_readings(moved, SKIN_STEPS))
 
     def _learn(self, bs: np.ndarray, poses: list[Pose], sensed: np.ndarray) -> None:
         """Hands ``bs``, standing at their commanded ``poses`` (object frame), learn from their skin

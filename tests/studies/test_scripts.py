@@ -20,13 +20,13 @@ from studies.reproduce import world_of
         ("bench_dead_ends.py", ["--steps", "30", "--seeds", "2", "--repeats", "1"], "(the same walks: True)"),
         pytest.param(
             "bench_physics.py",
-            ["--actions", "30", "--batch", "1", "3"],
-            "ratio measured / bound",
+            ["--actions", "30", "--batch", "1", "3", "--repeats", "1", "--objects", "L"],
+            "ratio now / before",
             marks=pytest.mark.mujoco,
         ),
         pytest.param(
             "bench_physics.py",
-            ["--actions", "12", "--batch", "1", "3", "--hand", "unarticulated"],
+            ["--actions", "12", "--batch", "1", "3", "--hand", "unarticulated", "--repeats", "1"],
             "final physics states equal to the bit: True",
             marks=pytest.mark.mujoco,
         ),
