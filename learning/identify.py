@@ -25,7 +25,7 @@ uniform prior, each try's likelihood raised to the power ``evidence`` (0.5 by de
     lambda log P_m(o | pattern, a) + (1 - lambda) log P_m(o | a):
 
 where the learner has the hand, weighed against what the action leads to anywhere on the object
-(a learner that can follow any walk fits the wrong object's walks too; docs/identify.md). A
+(a learner that can follow any walk fits the wrong object's walks too; docs/identify-notes.md). A
 trial ends when the belief in one object reaches the threshold, or at the step limit; its
 answer is the most believed object. A **step** is one try, refused or not.
 
@@ -97,7 +97,7 @@ class IdentifyConfig:
     """Tries after which a trial's hand is lifted and put down elsewhere, where the world puts it
     (0: only at dead ends). Where it lands it does not know: its learners forget their way, the
     belief stays. A walk from one start feels one region of the object, and one region of an
-    object can feel like another object (docs/identify.md)."""
+    object can feel like another object (docs/identify-notes.md)."""
     policy: str = "random"
     """``random`` or ``active`` (``POLICIES``)."""
     active_random: float = 0.5

@@ -1,16 +1,17 @@
-"""Benchmark: physical actions per second on one core, the physics as it was before its cheaper
-steps against the physics now, in the same run; then on every core against one.
+"""Benchmark: physical actions per second on one core, the default physics against the object as
+the fewest box geoms, in the same run; then on every core against one.
 
-Before: the object a mesh geom (a polycube one box per cell), every hold its full length. Now:
-the object's boxes as box geoms, a settled hand's hold ended early (``scene.SceneConfig.
-primitives``, ``motion.MotionConfig.hold_min``). Both run the same uniformly random actions from
-the RL start, one thread, in turn, the best CPU time of ``--repeats`` kept. For each: the physics
-steps the hands took per action, one raw ``mj_step`` of the resting hand, their product's bound
-on actions per second (how much of the time is physics, not Python), and MuJoCo's own stage
-timers (``mjData.timer``: collision, constraints, the whole step) with the resting hand's
-contacts and constraint rows. Then the same batch of hands is run with one thread and with one
-per core (``--threads``, wall clock), and the two runs' final physics states are compared bit for
-bit. Usage:
+Before: the object a mesh geom (a polycube one box per cell), every hold its full length
+(``PhysicsConfig.uncut``, on boxes the default). Box geoms: the object as the fewest box geoms
+that partition its cells (``scene.SceneConfig.box_geoms``; off by default, docs/decisions.md).
+Both run the same uniformly random actions from the RL start, one thread, in turn, the best CPU
+time of ``--repeats`` kept. For each: the physics steps the hands took per action, one raw
+``mj_step`` of the resting hand, their product's bound on actions per second (how much of the
+time is physics, not Python), and MuJoCo's own stage timers (``mjData.timer``: collision,
+constraints, the whole step) with the resting hand's contacts and constraint rows. Then the same
+batch of hands is run with one thread and with one per core (``--threads``, wall clock), and the
+two runs' final physics states are compared bit for bit.
+Usage:
     python scripts/bench_physics.py [--actions N] [--batch 1 32] [--threads N] [--objects cube cuboid]
         [--hand articulated|unarticulated] [--repeats 3]
 """
@@ -46,19 +47,15 @@ def raw_step_seconds(hands: PhysicalHands, steps: int = 20_000) -> float:
 
 
 BEFORE = "before"
-AFTER = "now"
+AFTER = "box geoms"
 
 
 def configs() -> dict[str, PhysicsConfig]:
-    """The physics as it was before the cheaper steps (the box as a mesh geom, a polycube as one
-    box per cell, every hold its full ``hold_time``) and as it is: the same hand."""
+    """The physics as it is by default on boxes and polycubes (the box as a mesh geom, a polycube
+    as one box per cell, every hold its full ``hold_time``: ``PhysicsConfig.uncut``) and with the
+    object as the fewest box geoms (``SceneConfig.box_geoms``, off by default)."""
     now = PhysicsConfig()
-    before = dataclasses.replace(
-        now,
-        scene=dataclasses.replace(now.scene, primitives=False),
-        motion=dataclasses.replace(now.motion, hold_min=now.motion.hold_time),
-    )
-    return {BEFORE: before, AFTER: now}
+    return {BEFORE: now.uncut(), AFTER: dataclasses.replace(now, scene=dataclasses.replace(now.scene, box_geoms=True))}
 
 
 STAGES = (

@@ -39,7 +39,7 @@ def traces(hands: PalmHands, state: HandState) -> dict[str, np.ndarray]:
     (out,) = hands.act(np.array([act.FORWARD]))
     _, sensors = hands.readings
     s, dt, cell = hands._s, hands.config.scene.timestep, hands.cell
-    rows = sensors[0, : hands.ran[0]]  # a settled hold ends early
+    rows = sensors[0, : hands.ran[0]]  # as far as it ran (a settled hold may end early)
     slots = hands.skin(rows[:, None])  # [steps, slots, data]
     # The reach along the pad's own heading, from its centre, as its frame sensors read them.
     centre, quat = rows[:, s["palm_pos"]], rows[:, s["palm_quat"]]

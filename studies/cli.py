@@ -26,6 +26,7 @@ from haptics.objects.mesh import is_mesh_path
 from haptics.objects.repair import DEFAULT_LEVEL as DEFAULT_REPAIR
 from haptics.objects.repair import LEVELS as REPAIR_LEVELS
 from haptics.physics import BadScene, BadTable, HandTooLarge
+from haptics.physics.hands import cores
 from haptics.rules import HANDS, rules_for
 from haptics.rules.table import compile_rules
 from haptics.worlds import WORLDS, BadWorld, WorldFactory, WorldSpec, needs_physical_hand, needs_rules
@@ -582,15 +583,21 @@ def _check_ray(address: str) -> None:
         raise UsageError(f"--ray {address}: nothing answers there ({e.strerror or e}); is the cluster up?") from None
 
 
+def _backend(args: argparse.Namespace) -> str:
+    """``studies.sweep.run_sweep``'s backend of ``--ray`` (checked first): local without it."""
+    if args.ray is None:
+        return "local"
+    _check_ray(args.ray)
+    return "ray-local" if args.ray == "local" else f"ray:{args.ray}"
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from haptics.physics import physics_table
     from studies.reproduce import FULL, QUICK, plan, reproduce, total_cost
 
     scale = QUICK if args.quick else FULL
-    if args.ray is not None:
-        _check_ray(args.ray)
+    backend = _backend(args)
     out = check_directory(args.out or Path("runs") / ("reproduce-quick" if args.quick else "reproduce"))
-    backend = "local" if args.ray is None else ("ray-local" if args.ray == "local" else f"ray:{args.ray}")
     runs = plan(scale, args.learner)
     for name in sorted({r.params["object"] for r in runs if r.params["world"] == "table"}):
         physics_table(parse_object(name), log=lambda msg: print(f"haptics: {msg}", file=sys.stderr))
@@ -612,8 +619,10 @@ def _distinct_objects(names: Sequence[str]) -> None:
     ``2x2x2``; a mesh file by two paths): objects are compared by what they are."""
     seen: dict[object, str] = {}
     for name in names:
-        if is_mesh_path(name):
-            key: object = ("mesh", Path(name).expanduser().resolve())
+        if name.startswith("corpus:"):
+            key: object = ("corpus", name)
+        elif is_mesh_path(name):
+            key = ("mesh", Path(name).expanduser().resolve())
         else:
             obj = parse_object(name)
             key = (type(obj).__name__, obj.name)
@@ -667,6 +676,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         args.trial_world,
         args.pose,
         args.trial_seed,
+        args.noise,
     )
     if args.out is not None:
         check_writable(args.out, "result (--out)")
@@ -679,13 +689,14 @@ def cmd_identify(args: argparse.Namespace) -> int:
         raise UsageError("--no-cache keeps no models, so --models would be ignored: give one or the other")
     models_dir = None if args.no_cache else check_directory(args.models or IDENTIFY_MODELS, "models folder (--models)")
     _check_record(args)
+    backend = _backend(args)
     log = (lambda m: None) if args.quiet else (lambda m: note(f"haptics identify: {m}"))
     properties = {"objects": list(objects), "hand": spec.hand, "world": spec.world, "landmarks": spec.landmarks}
     recorder = _recorder(args, "identify", {**properties, "policy": policies[0], "recorded": objects[recorded or 0]})
     summaries = {}
     with _recording(recorder):
-        with progress_bar(len(objects) * config.explore_steps, "learn the objects", not args.quiet) as tick:
-            models = learn_models(spec, models_dir, tick, log)
+        with progress_bar(len(objects), "learn the objects", not args.quiet, unit="object") as tick:
+            models = learn_models(spec, models_dir, tick, log, args.workers or cores(), backend)
         limit = ceiling(spec)
         for policy in policies:
             run = dataclasses.replace(spec, config=dataclasses.replace(config, policy=policy))
@@ -879,7 +890,12 @@ def build_parser() -> argparse.ArgumentParser:
     mi.set_defaults(run=cmd_mesh_info)
 
     idf = sub.add_parser("identify", help="learn a set of objects, then tell which one is under the hand")
-    idf.add_argument("--set", default="distinct", choices=("distinct", "similar"), help="object set (default distinct)")
+    idf.add_argument(
+        "--set",
+        default="distinct",
+        choices=("distinct", "similar", "corpus77", "corpus-aside"),
+        help="object set (default distinct; docs/identify.md lists them)",
+    )
     idf.add_argument("--objects", nargs="+", metavar="OBJECT", help="objects instead of a set (" + OBJECT_HELP + ")")
     idf.add_argument("--hand", default="articulated", choices=sorted(HANDS), help="default articulated")
     idf.add_argument("--world", default="table", choices=WORLDS, help="default table (the physics-checked tables)")
@@ -934,6 +950,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="lift the hand and put it down elsewhere every K tries (50; 0: only at dead ends)",
     )
     idf.add_argument("--model-seed", type=seed_number, default=0, help="seed of the objects' landmarks and models")
+    idf.add_argument(
+        "--noise",
+        type=real_in(0.0, 1000.0),
+        default=0.0,
+        metavar="LEVEL",
+        help="noise on what the hand senses on the mujoco world, in levels of haptics.physics.noise.UNIT (0)",
+    )
+    idf.add_argument(
+        "--workers",
+        type=count_in(1, 4096),
+        help="processes learning the objects' models, an object each (default: this process's cores)",
+    )
+    idf.add_argument(
+        "--ray", metavar="ADDRESS", help="learn the models as Ray tasks: a cluster's HOST:PORT, auto, or local"
+    )
     idf.add_argument("--models", type=Path, help=f"models' folder (default {IDENTIFY_MODELS})")
     idf.add_argument("--no-cache", action="store_true", help="learn the models afresh and keep them nowhere")
     idf.add_argument("--out", type=Path, help="write the result as JSON here")

@@ -22,6 +22,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import tempfile
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -34,14 +36,51 @@ from learning.identify import BadIdentify, Identifier, IdentifyConfig, ObjectMod
 from learning.learners import as_dict
 from learning.seeding import streams
 from studies.structure import Structure, minimal_quotient
+from studies.sweep import Run, run_sweep
 
+CORPUS = "corpus:"
+"""An object named ``corpus:NAME`` is the mesh corpus's entry NAME (``studies.corpus``: fetched
+from its package once, read at its real size)."""
+SHAPES = ("1x1x1", "2x1x1", "3x1x1", "4x1x1", "2x2x1", "3x3x1", "cube", "cuboid", "4x3x2", "3x3x3")
+SHAPES += ("L", "L4", "T", "T4", "U", "P", "stairs")
+CORPUS_SETS = {
+    "corpus77": (
+        "a1-calf", "alphabet-soup", "basin-faucet", "basket", "bbq-sauce", "bigger-akita-bowl",
+        "bigger-alphabet-soup", "black-book", "black-book-small", "black-bowl", "bottle", "bread", "cereal",
+        "cheetah-abad", "chocolate-pudding", "cream-cheese", "cube-toy", "cylinder-toy", "desk-caddy",
+        "diff-carrier", "diff-pinion", "diff-shaft", "diff-side", "diff-spider", "dining-set", "domino",
+        "gripper-finger", "ketchup", "kuka-link-0", "kuka-link-3", "kuka-link-7", "laikago-hip", "lemon",
+        "libero-mug", "macaroni-and-cheese", "milk", "mug", "panda-hand", "panda-link-0", "panda-link-6", "plate",
+        "porcelain-mug", "racecar-wheel", "random-002", "random-004", "random-006", "random-007", "realsense",
+        "red-ramekin", "red-sticker", "salad-dressing", "shape-sorter", "simple-rack", "sphere-small",
+        "square-nut", "wine-rack", "wooden-tray", "wsg50-body", "xavier", "yellow-moka-pot",
+    ),
+    "corpus-aside": (
+        "bigger-milk", "bowl-drainer", "can", "duck", "gripper-tip", "hokuyo", "jenga", "laikago-chassis",
+        "laikago-leg", "lego", "minitaur-motor", "orange-juice", "panda-finger", "plate-with-hole", "prism",
+        "random-000", "random-001", "random-003", "random-005", "round-nut", "servo", "stone", "teddy",
+        "tomato-sauce", "tray", "two-layer-shelf", "white-bowl", "wine-rack-stand", "wooden-shelf", "wsg50-guide",
+        "wsg50-tip",
+    ),
+}  # fmt: skip
+"""The corpus's tuned meshes that import as curved objects at most 60 cm across (hand-sized: not
+the 1 to 2 m bunny, torus, spheres and open box), their ``-scan`` copies left out (the same
+meshes), sorted by name and split by a permutation of seed 0, fixed before any run: 60 for
+``corpus77``, 31 set aside, on which nothing is chosen (docs/identify.md)."""
 SETS: dict[str, tuple[str, ...]] = {
     "distinct": ("1x1x1", "2x1x1", "2x2x1", "cube", "cuboid", "3x3x1", "3x3x3", "L", "T", "U"),
     "similar": ("3x1x1", "4x1x1", "L4", "L", "U", "T4", "T", "2x1x2", "P", "stairs"),
+    "corpus77": tuple(CORPUS + n for n in CORPUS_SETS["corpus77"]) + SHAPES,
+    "corpus-aside": tuple(CORPUS + n for n in CORPUS_SETS["corpus-aside"]),
 }
-"""The object sets by name: ten distinct boxes and polycubes (the default), and ten that differ
-from another of the set by one cell (3x1x1 and 4x1x1; L4 and L, U; T4 and T; 2x1x2, P, stairs)."""
+"""The object sets by name: ten distinct boxes and polycubes (the default), ten that differ
+from another of the set by one cell (3x1x1 and 4x1x1; L4 and L, U; T4 and T; 2x1x2, P, stairs),
+77 objects (60 real meshes of the corpus at their real sizes and 17 boxes and polycubes), and the
+31 corpus meshes set aside."""
 MODEL_FORMAT = "haptics-object-model/3"
+TRIAL_NOISE = 1_000_000
+"""Trial ``seed``'s sensor noise on object ``i`` is seeded ``TRIAL_NOISE + seed * objects + i``,
+apart from the models' (``model_seed + i``)."""
 POSES = {"random": " (each trial's object at a random pose)", "same": " (the objects at the origin)"}
 
 
@@ -66,6 +105,9 @@ class IdentifySpec:
     trial_seed: int = 0
     """The first trial seed: the trials are seeds ``trial_seed .. trial_seed + trials - 1`` (seeds
     kept apart from the reported ones for choosing settings)."""
+    noise: float = 0.0
+    """Noise on what the hand senses on the MuJoCo world, models and trials alike (a level of
+    ``haptics.physics.noise.UNIT``; each trial its own draws)."""
 
     def __post_init__(self) -> None:
         if len(self.objects) < 2:
@@ -78,6 +120,8 @@ class IdentifySpec:
             raise BadIdentify(f"trial_seed must be at least 0, got {self.trial_seed}")
         if self.pose not in ("random", "same"):
             raise BadIdentify(f"pose must be 'random' or 'same', got {self.pose!r}")
+        if self.noise and "mujoco" not in (self.world, self.trial_world):
+            raise BadIdentify("sensor noise needs the live physics: give --world mujoco or --trial-world mujoco")
 
     @property
     def posed(self) -> bool:
@@ -92,18 +136,48 @@ class IdentifySpec:
             "landmarks": self.landmarks, "seed": self.model_seed + i, "learner": as_dict(c.learner),
             "explore_steps": c.explore_steps, "calibration_steps": c.calibration_steps,
             "calibration_restart": c.calibration_restart,
+            **({"noise": self.noise} if self.noise and self.world == "mujoco" else {}),
         }  # fmt: skip
 
 
 def factories(spec: IdentifySpec, world: str | None = None, placement: Placement | None = None) -> list[WorldFactory]:
     """A checked world factory per object (an object that cannot have these landmarks says so),
     on ``world`` (default the models' world) with the object at ``placement``."""
+    return [_factory(spec, i, world, placement) for i in range(len(spec.objects))]
+
+
+def _factory(spec: IdentifySpec, i: int, world: str | None = None, placement: Placement | None = None) -> WorldFactory:
+    """Object ``i``'s checked world factory on ``world`` (default the models'), the object at
+    ``placement``; on the MuJoCo world with the spec's sensor noise, seeded as the model's."""
     world = spec.world if world is None else world
-    out = []
-    for name in spec.objects:
-        ws = WorldSpec(object=name, hand=spec.hand, world=world, landmarks=spec.landmarks, placement=placement)
-        out.append(WorldFactory(ws))
-    return out
+    noise = spec.noise if world == "mujoco" else 0.0
+    ws = WorldSpec(
+        object=object_file(spec.objects[i]),
+        hand=spec.hand,
+        world=world,
+        landmarks=spec.landmarks,
+        placement=placement,
+        noise=noise,
+        noise_seed=spec.model_seed + i,
+    )
+    return WorldFactory(ws)
+
+
+def object_file(name: str) -> str:
+    """What ``WorldSpec.object`` is for a set's object: ``corpus:NAME``'s file (fetched once), or
+    the name itself."""
+    if not name.startswith(CORPUS):
+        return name
+    from studies.corpus import BadCorpus, entries, fetch
+
+    entry = name.removeprefix(CORPUS)
+    try:
+        found = fetch(entries([entry]))[entry]
+    except BadCorpus as e:
+        raise BadIdentify(f"{name}: {e}") from None
+    if not isinstance(found, Path):
+        raise BadIdentify(f"{name}: the corpus could not give its file ({found})")
+    return str(found)
 
 
 def landmarks_of(spec: IdentifySpec, factory: WorldFactory, i: int) -> np.ndarray:
@@ -145,25 +219,82 @@ def learn_models(
     models_dir: Path | None = None,
     progress: Callable[[int], None] | None = None,
     log: Callable[[str], None] | None = None,
+    workers: int = 1,
+    backend: str = "local",
 ) -> list[ObjectModel]:
     """Each object's model: read from ``models_dir`` where one was saved from the same facts,
-    else learnt (and saved there)."""
-    out = []
-    for i, factory in enumerate(factories(spec)):
-        facts = spec.facts(i)
-        path = None if models_dir is None else _model_path(models_dir, i, spec.objects[i])
-        model = None if path is None else load_model(path, facts)
-        if model is None:
+    else learnt (and saved there). With ``workers`` above 1 (or a Ray ``backend``:
+    ``studies.sweep.run_sweep``'s), the models to learn are learnt each in a process of its own,
+    ``progress(1)`` told of each object done; in this process, ``progress(n)`` is told of steps
+    explored. A model depends on its object, its index and the spec, not on where it was learnt:
+    the same arrays either way (tested). Appending an object to a set learns that object only."""
+    out: list[ObjectModel | None] = [None] * len(spec.objects)
+    todo = []
+    for i, name in enumerate(spec.objects):
+        path = None if models_dir is None else _model_path(models_dir, i, name)
+        out[i] = None if path is None else load_model(path, spec.facts(i))
+        if out[i] is None:
+            todo.append(i)
+        else:
+            if progress is not None:
+                progress(1)
+            if log is not None:
+                log(f"{name}: the saved model ({len(out[i].outcomes)} outcomes felt)")
+    if backend == "local" and (workers <= 1 or len(todo) <= 1):
+        steps = spec.config.explore_steps
+        explored = None if progress is None else (lambda n: progress(n / steps))
+        for i in todo:
+            started = time.perf_counter()
+            factory = _factory(spec, i)
             world = factory.build([landmarks_of(spec, factory, i)])
-            model = learn_object(spec.objects[i], world, spec.model_seed + i, spec.config, progress)
-            if path is not None:
-                save_model(path, model, facts)
-        elif progress is not None:
-            progress(spec.config.explore_steps)
-        if log is not None:
-            log(f"{spec.objects[i]}: {len(model.outcomes)} outcomes felt")
-        out.append(model)
-    return out
+            out[i] = learn_object(spec.objects[i], world, spec.model_seed + i, spec.config, explored)
+            if models_dir is not None:
+                save_model(_model_path(models_dir, i, spec.objects[i]), out[i], spec.facts(i))
+            if log is not None:
+                took = time.perf_counter() - started
+                log(f"{spec.objects[i]}: learnt in {took:.0f} s, {len(out[i].outcomes)} outcomes felt")
+        return out  # type: ignore[return-value]
+    for i in todo:  # an object that cannot be had, or not with these landmarks, says so here and now
+        _factory(spec, i)
+    with tempfile.TemporaryDirectory(prefix="haptics-models-") as scratch:
+        folder = Path(scratch) / "models" if models_dir is None else models_dir
+        runs = [Run(f"{i:02d}", {"spec": spec, "index": i, "folder": str(folder)}) for i in todo]
+        done = run_sweep(
+            runs, learn_one, Path(scratch) / "runs", backend, workers, progress, log or (lambda m: None), 0
+        )
+        if done.failed:
+            name, error = next(iter(done.failed.items()))
+            raise BadIdentify(f"the model of {spec.objects[int(name)]} could not be learnt: {error}")
+        for i in todo:
+            facts = done.results[f"{i:02d}"]
+            out[i] = load_model(_model_path(folder, i, spec.objects[i]), spec.facts(i))
+            if log is not None:
+                log(
+                    f"{spec.objects[i]}: learnt in {facts['wall_s']:.0f} s ({facts['cpu_s']:.0f} s of CPU), "
+                    f"{facts['outcomes']} outcomes felt"
+                )
+    return out  # type: ignore[return-value]
+
+
+def learn_one(params: dict) -> dict:
+    """One object's model learnt in this process (a sweep's run: ``params`` holds the ``spec``,
+    the object's ``index`` and the ``folder`` its model is saved in), and what it cost."""
+    import torch
+
+    torch.set_num_threads(1)  # one core per process: the others are the other objects'
+    spec, i, folder = params["spec"], int(params["index"]), Path(params["folder"])
+    started, cpu = time.perf_counter(), time.process_time()
+    factory = _factory(spec, i)
+    world = factory.build([landmarks_of(spec, factory, i)])
+    model = learn_object(spec.objects[i], world, spec.model_seed + i, spec.config)
+    save_model(_model_path(folder, i, spec.objects[i]), model, spec.facts(i))
+    wall = time.perf_counter() - started
+    return {
+        "object": spec.objects[i],
+        "outcomes": len(model.outcomes),
+        "wall_s": wall,
+        "cpu_s": time.process_time() - cpu,
+    }
 
 
 def run_trials(
@@ -184,7 +315,8 @@ def run_trials(
             parts = []
             for k, (seed, rng) in enumerate(zip(seeds, rngs, strict=True)):
                 pose = Placement.random(np.random.default_rng([seed, i, 1]))
-                world = factory.with_placement(pose).build([landmarks])
+                posed = _noise_seed(factory.with_placement(pose), spec, seed, i)
+                world = posed.build([landmarks])
                 watched = _watch(recorder if i == recorded and k == 0 else None, world, spec)
                 parts.append(identify(world, Identifier(models, spec.config, world), [rng], watched))
                 if progress is not None:
@@ -192,13 +324,21 @@ def run_trials(
             joined = {f.name: np.concatenate([getattr(p, f.name) for p in parts]) for f in dataclasses.fields(Trials)}
             out.append(_right_places(Trials(**joined), i))
             continue
-        world = factory.build([landmarks] * spec.trials)
+        world = _noise_seed(factory, spec, spec.trial_seed, i).build([landmarks] * spec.trials)  # hand b: seed + b
         identifier = Identifier(models, spec.config, world)
         watched = _watch(recorder if i == recorded else None, world, spec)
         out.append(_right_places(identify(world, identifier, rngs, watched), i))
         if progress is not None:
             progress(spec.trials)
     return out
+
+
+def _noise_seed(factory: WorldFactory, spec: IdentifySpec, seed: int, i: int) -> WorldFactory:
+    """``factory`` with trial ``seed``'s sensor noise on object ``i`` (apart from the models')."""
+    if not factory.spec.noise:
+        return factory
+    own = dataclasses.replace(factory.spec, noise_seed=TRIAL_NOISE + seed * len(spec.objects) + i)
+    return WorldFactory(own, factory.obj, factory.log)
 
 
 def _watch(recorder, world, spec: IdentifySpec):
@@ -316,6 +456,7 @@ def summarise(spec: IdentifySpec, trials: Sequence[Trials], ceiling_of: dict | N
         "world": spec.world,
         "trial_world": spec.trial_world or spec.world,
         "pose": spec.pose if spec.trial_world == "mujoco" else None,
+        "noise": spec.noise,
         "landmarks": spec.landmarks,
         "trials_per_object": spec.trials,
         "trial_seeds": [spec.trial_seed, spec.trial_seed + spec.trials - 1],
@@ -349,7 +490,8 @@ def summary_table(summary: dict) -> str:
         f"identify: {len(summary['objects'])} objects, {summary['trials_per_object']} trials each, "
         f"{summary['hand']} hand, models from the {summary['world']} world, trials on the {summary['trial_world']} "
         f"world{POSES.get(summary['pose'], '')}, {summary['landmarks']} landmarks, "
-        f"{summary['learner']['name']} models, {summary['policy']} policy",
+        f"{summary['learner']['name']} models, {summary['policy']} policy"
+        + (f", sensor noise level {summary['noise']:g}" if summary.get("noise") else ""),
         f"accuracy {summary['accuracy']:.3f} (95 % CI {lo:.3f} to {hi:.3f})"
         + ("" if ceil is None else f" against a ceiling of {ceil['accuracy']:.3f}"),
         f"decided (belief >= {summary['threshold']}) in {summary['decided_share']:.0%} of trials; median "

@@ -24,6 +24,7 @@ import trimesh
 
 from haptics.objects.box import FACES, BadObject
 from haptics.objects.convex import ConvexParts, convex_parts, given_parts
+from haptics.objects.primitives import Primitive, fit_primitive
 
 MAX_EDGE = 0.25
 """Longest mesh edge, in cells, kept for cutting patches (longer ones are subdivided): about 32
@@ -149,6 +150,13 @@ class PatchedMesh:
         if not hasattr(self, "_parts"):
             self._parts = convex_parts(self.raw)
         return self._parts
+
+    def collision_primitives(self) -> list[Primitive | None]:
+        """For each of ``collision_parts()``, the box, sphere or capsule it is within
+        ``PRIMITIVE_TOLERANCE`` (it collides as that primitive), or None (as its mesh); once per object."""
+        if not hasattr(self, "_primitives"):
+            self._primitives = [fit_primitive(v) for v, _ in self.collision_parts().parts]
+        return self._primitives
 
     # -- symmetry ----------------------------------------------------------------------------
 

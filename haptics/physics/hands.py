@@ -29,6 +29,7 @@ from haptics.physics.motion import (
     nominal_pose,
     trajectories,
 )
+from haptics.physics.noise import SensorNoise
 from haptics.physics.placement import Placement
 from haptics.physics.scene import CONTACT_DATA, HAND_PREFIX, SceneConfig, build_model
 from haptics.physics.slip import NONE, SlipConfig, SlipFeatures, classify, integrate
@@ -56,8 +57,21 @@ class PhysicsConfig:
     scene: SceneConfig = dataclasses.field(default_factory=SceneConfig)
     motion: MotionConfig = dataclasses.field(default_factory=MotionConfig)
     slip: SlipConfig = dataclasses.field(default_factory=SlipConfig)
+    noise: SensorNoise = dataclasses.field(default_factory=SensorNoise)
+    """Noise on what the hand senses (none by default)."""
     early_check: float = 0.06
     """Time into a move, in seconds, at which blocked hands stop (the rest run on)."""
+
+    def uncut(self) -> PhysicsConfig:
+        """These settings without the cheaper steps (for benchmarks and the check that the hand
+        feels the same): the object collides as its meshes (a polycube as one box per cell, a
+        curved object's parts as meshes, primitive or not) and every hold lasts its full
+        ``hold_time``."""
+        return dataclasses.replace(
+            self,
+            scene=dataclasses.replace(self.scene, primitives=False, box_geoms=False),
+            motion=dataclasses.replace(self.motion, hold_min=self.motion.hold_time),
+        )
 
 
 def cores() -> int:
@@ -180,6 +194,9 @@ class PhysicalHands:
         self._hinge_index = self._s["bend"].start if finger else None
         pads = ("palm", "finger") if finger else ("palm",)
         self._touch_index = np.array([self._s[f"{pad}_touch"].start for pad in pads])
+        noise = config.noise
+        self._noise_sd = noise.deviations(self._s, m.nsensordata) if noise.level > 0 else None
+        self._noise = [np.random.default_rng([noise.seed, b]) for b in range(len(self.models))]
         self._skin = self._s["palm_contact"]
         self._skin_slots = (self._skin.stop - self._skin.start) // CONTACT_DATA
         self.cell = config.scene.cell
@@ -397,6 +414,7 @@ class PhysicalHands:
             for k in range(n_read):
                 mujoco.mj_step(m, d)
                 readings[k] = d.sensordata
+            readings = self._sensed(np.array([b]), readings[None])[0]
             touch = readings[:, self._touch_index].mean(axis=0)
             self.placed_readings = readings
             self.touch_placed[b] = touch
@@ -505,6 +523,16 @@ class PhysicalHands:
         warned = [[d.warning[w].number for w in WATCHED_WARNINGS] for d in datas] != before
         self.stats.physics_steps += len(models) * ctrl.shape[1]
         return states, sensors, warned
+
+    def _sensed(self, hands: np.ndarray, readings: np.ndarray) -> np.ndarray:
+        """What hands ``hands`` sense of their sensors' ``readings`` ``[k, t, nsensordata]``:
+        the readings themselves, or with ``PhysicsConfig.noise`` added (each hand its own draws)."""
+        if self._noise_sd is None:
+            return readings
+        noisy = readings.copy()
+        for j, b in enumerate(hands.tolist()):
+            noisy[j] += self._noise[b].normal(size=readings.shape[1:]) * self._noise_sd
+        return noisy
 
     def _pose_errors(self, idx: np.ndarray, sensors: np.ndarray, targets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per hand (positions ``idx`` in this action's rows) and step, the palm servos' position
@@ -634,7 +662,7 @@ class PhysicalHands:
                 models = self._models(rows[live], acts[live], done)
                 states, part, w = self._rollout(models, final[live], ctrl[live, done:cut])
                 warned |= w
-                sensors[live, done:cut] = part
+                sensors[live, done:cut] = self._sensed(rows[live], part)
                 final[live] = states[:, -1]
                 for j, i in enumerate(live.tolist()):
                     paths[i].append(states[j])

@@ -41,9 +41,14 @@ class MotionConfig:
     """Palm orientation tracking error, in radians, above which a move counts as blocked."""
     blocked_hinge: float = 0.35
     """Hinge tracking error, in radians, above which a move counts as blocked."""
-    hold_min: float = 0.02
+    hold_min: float = 0.05
     """The shortest hold, in seconds: a hand whose servos have settled (``settled_*``) by then
-    ends its action there; the others hold for ``hold_time``."""
+    ends its action there; the others hold for ``hold_time``. At ``hold_time`` (the default) every
+    hold runs its full length: settled holds ending at 0.02 s saved 8 % of the physics steps but
+    changed 4 of 160 000 walk actions of the eight objects (a hand a little less settled at the
+    next action's start), and tolerances strict enough to change none (speeds 0.05 cells/s, spin
+    0.1 rad/s, errors 0.005 over 5 steps) saved 1 %, less than the check costs
+    (docs/decisions.md, "Cheaper physics steps")."""
     settled_steps: int = 3
     """Physics steps at the end of ``hold_min`` over which a settled hand stays under every
     ``settled_*`` tolerance."""

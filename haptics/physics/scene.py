@@ -1,7 +1,8 @@
 """The MuJoCo scene: the hand of ``assets/mjcf/hand.xml`` attached beside an object mesh.
 
 Built with ``mujoco.MjSpec``: the object is drawn as a mesh made by trimesh and collides as
-primitives where it is made of boxes (a box, a polycube) or as its convex parts; each tactile
+its mesh (a box), one box per cell (a polycube) or its convex parts, those that are spheres or
+capsules as MuJoCo's primitives (``haptics.objects.primitives``); each tactile
 landmark is a thin patch geom of its own, flush with its square. The object's frame is the
 world frame.
 """
@@ -78,9 +79,15 @@ class SceneConfig:
     ``margin`` is 0 and this is its ``gap``: contacts in [margin, margin + gap) are detected but
     excluded from the solver, so a patch is sensed and never pushes."""
     primitives: bool = True
-    """A box or a polycube collides as box geoms (one for a box, the fewest that partition a
-    polycube's cells); False: a box as its mesh and a polycube as one box per cell (as before
-    the primitives: the same hand, each step about a quarter dearer; for benchmarks)."""
+    """A curved mesh's convex parts that are spheres or capsules collide as those primitives
+    (``haptics.objects.primitives``; those that are boxes too, with ``box_geoms``); False: every
+    part as its mesh."""
+    box_geoms: bool = False
+    """A box or a polycube collides as the fewest box geoms that partition its cells
+    (``Polycube.boxes``); False (the default): a box as its mesh, a polycube as one box per cell.
+    The fewest boxes step 0 to 20 % faster, but the palm's touch bit dropped after a slide in 3 of
+    170 000 walk actions (L, 4x3x2) where the mesh and the cell boxes never lose it
+    (docs/decisions.md, "Cheaper physics steps")."""
     compliance: Compliance = dataclasses.field(default_factory=Compliance)
     """The palm servo of translations on curved objects (``compliant``); every other motion, and
     every motion on a box, has the stiff servo of ``assets/mjcf/hand.xml``."""
@@ -161,12 +168,12 @@ def build_spec(obj: Box, landmarks: Sequence[int], config: SceneConfig, finger: 
 
     mesh = box_mesh(obj, config.cell)
     spec.add_mesh(name="object", uservert=mesh.vertices.ravel().tolist(), userface=mesh.faces.ravel().tolist())
-    # The object is drawn as its mesh and collides as boxes: one for a box, the fewest that
-    # partition a polycube's cells (MuJoCo collides a mesh as its convex hull, and a box geom is
-    # cheaper to collide than a mesh of the same shape).
+    # The object is drawn as its mesh. A box collides as that mesh (its hull is exact), a polycube
+    # as one box per cell (MuJoCo collides a mesh as its convex hull, which would fill a notch);
+    # with ``box_geoms`` either as the fewest boxes that partition its cells.
     concave = isinstance(obj, Polycube)
-    body = _object_body(spec, collides=not (config.primitives or concave))
-    if config.primitives:
+    body = _object_body(spec, collides=not (config.box_geoms or concave))
+    if config.box_geoms:
         boxes = obj.boxes()
     elif concave:
         boxes = [(c, tuple(int(x) + 1 for x in c)) for c in sorted(obj.cells)]
@@ -226,18 +233,34 @@ def _curved_object(spec: mujoco.MjSpec, obj: PatchedMesh, landmarks: Sequence[in
     spec.add_mesh(
         name="object", uservert=(obj.raw.vertices * cell).ravel().tolist(), userface=obj.raw.faces.ravel().tolist()
     )
-    body = _object_body(spec, collides=parts.convex)
-    if not parts.convex:
-        for i, (v, f) in enumerate(parts.parts):
-            spec.add_mesh(name=f"object_part{i}", uservert=(v * cell).ravel().tolist(), userface=f.ravel().tolist())
+    # Each part that is a sphere or a capsule within PRIMITIVE_TOLERANCE collides as that
+    # primitive (a box too, with ``box_geoms``); the rest as mesh geoms (a convex object that is
+    # no primitive: the drawn mesh).
+    shapes = obj.collision_primitives() if config.primitives else [None] * len(parts.parts)
+    shapes = [None if p is not None and p.kind == "box" and not config.box_geoms else p for p in shapes]
+    body = _object_body(spec, collides=parts.convex and shapes[0] is None)
+    for i, ((v, f), shape) in enumerate(zip(parts.parts, shapes, strict=True)):
+        if parts.convex and shape is None:
+            break
+        look = {"rgba": [0.55, 0.6, 0.7, 0.0], "friction": [0.5, 0.005, 0.0001], "group": 3}
+        if shape is not None:
+            shape = shape.scaled(cell)
+            kind = {"box": mujoco.mjtGeom.mjGEOM_BOX, "sphere": mujoco.mjtGeom.mjGEOM_SPHERE}.get(
+                shape.kind, mujoco.mjtGeom.mjGEOM_CAPSULE
+            )
+            size = np.zeros(3)
+            size[: len(shape.size)] = shape.size
             body.add_geom(
                 name=f"object_part{i}",
-                type=mujoco.mjtGeom.mjGEOM_MESH,
-                meshname=f"object_part{i}",
-                rgba=[0.55, 0.6, 0.7, 0.0],
-                friction=[0.5, 0.005, 0.0001],
-                group=3,
+                type=kind,
+                pos=shape.pos.tolist(),
+                quat=shape.quat.tolist(),
+                size=size.tolist(),
+                **look,
             )
+            continue
+        spec.add_mesh(name=f"object_part{i}", uservert=(v * cell).ravel().tolist(), userface=f.ravel().tolist())
+        body.add_geom(name=f"object_part{i}", type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"object_part{i}", **look)
     fine = obj.mesh
     for j, patch in enumerate(landmarks):
         faces = fine.faces[obj.face_patch == patch]

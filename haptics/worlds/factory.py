@@ -21,7 +21,9 @@ from haptics.objects.parse import parse_object
 from haptics.objects.patches import PatchedMesh
 from haptics.objects.repair import DEFAULT_LEVEL
 from haptics.physics.compile import physics_table
+from haptics.physics.hands import PhysicsConfig
 from haptics.physics.kinds import PHYSICAL_HANDS as physical_hands_of
+from haptics.physics.noise import SensorNoise
 from haptics.physics.placement import Placement
 from haptics.rules.hands import HANDS
 from haptics.worlds.physical import FRAMES, CurvedWorld, MuJoCoWorld
@@ -65,6 +67,10 @@ class WorldSpec:
     """Where the object stands in the world (None: at the origin); MuJoCo world only."""
     frame: str = "object"
     """What x(t) is made of (``haptics.worlds.physical.FRAMES``); ``world`` on MuJoCo only."""
+    noise: float = 0.0
+    """Noise on what the hand senses, as a level of ``haptics.physics.noise.UNIT`` (MuJoCo only)."""
+    noise_seed: int = 0
+    """Seed of the sensor noise (hand ``b`` draws from ``[noise_seed, b]``)."""
 
 
 def needs_physics(world: str, what: str) -> None:
@@ -105,6 +111,10 @@ class WorldFactory:
             needs_physics(spec.world, "an object pose")
         if spec.frame != "object":
             needs_physics(spec.world, "the world frame")
+        if not (np.isfinite(spec.noise) and spec.noise >= 0):
+            raise BadWorld(f"sensor noise must be a level of 0 or more, got {spec.noise}")
+        if spec.noise:
+            needs_physics(spec.world, "sensor noise")
         self.spec = spec
         self.obj = parse_object(spec.object, spec.scale, spec.units, spec.repair, spec.piece) if obj is None else obj
         if isinstance(self.obj, PatchedMesh) and spec.world != "mujoco":
@@ -144,10 +154,11 @@ class WorldFactory:
     def build(self, landmarks: Sequence[np.ndarray]) -> World:
         """The world with these landmark sets (one per hand)."""
         spec, obj = self.spec, self.obj
+        config = PhysicsConfig(noise=SensorNoise(spec.noise, spec.noise_seed)) if spec.noise else None
         if isinstance(obj, PatchedMesh):
-            return CurvedWorld(obj, landmarks, placement=spec.placement, frame=spec.frame)
+            return CurvedWorld(obj, landmarks, config, placement=spec.placement, frame=spec.frame)
         if spec.world == "mujoco":
-            return MuJoCoWorld(obj, landmarks, placement=spec.placement, frame=spec.frame, hand=spec.hand)
+            return MuJoCoWorld(obj, landmarks, config, placement=spec.placement, frame=spec.frame, hand=spec.hand)
         if spec.world == "table":
             table, _ = physics_table(obj, log=self.log, hand=spec.hand)
             return TableWorld(obj, table, landmarks)

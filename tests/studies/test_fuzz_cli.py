@@ -35,7 +35,7 @@ CHEAP = {
     "reproduce": ["--quick", "--quiet"],
     "mesh-info": [],
     "identify": ["--objects", "1x1x1", "2x1x1", "--world", "reference", "--trials", "1", "--explore-steps", "20",
-                 "--calibration-steps", "40", "--policy", "random", "--no-cache", "--quiet"],
+                 "--calibration-steps", "40", "--policy", "random", "--no-cache", "--quiet", "--workers", "1"],
     "plot": [],
 }  # fmt: skip
 """What keeps a valid run of each command short; the drawn options come after and win."""

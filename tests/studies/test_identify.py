@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from haptics.objects import parse_object
 from learning.identify import BadIdentify, IdentifyConfig
 from learning.learners import learner_config
 from studies.identify import IdentifySpec, ceiling, learn_models, run_trials, summarise, wilson
@@ -44,6 +45,28 @@ def test_the_wilson_interval_matches_scipy():
         assert (low[0], high[0]) == pytest.approx((ci.low, ci.high))
 
 
+def test_models_learnt_in_processes_of_their_own_are_the_ones_learnt_here_and_appending_learns_one(tmp_path):
+    s = spec(["1x1x1", "2x1x1", "L"], learner=learner_config("msom", side=2), explore_steps=30, calibration_steps=200)
+    told = []
+    here = learn_models(s, tmp_path / "here", told.append)
+    assert sum(told) == pytest.approx(3.0)  # objects done, in fractions as each explores
+    told.clear()
+    apart = learn_models(s, tmp_path / "apart", told.append, workers=2)
+    assert told == [1, 1, 1]
+    for a, b in zip(here, apart, strict=True):
+        assert a.arrays().keys() == b.arrays().keys()
+        for key, value in a.arrays().items():
+            np.testing.assert_array_equal(value, b.arrays()[key], err_msg=key)
+    # one more object at the end of the set: its model alone is learnt, the others are read
+    stamps = {f.name: f.stat().st_mtime_ns for f in (tmp_path / "apart").glob("*.npz")}
+    more = dataclasses.replace(s, objects=(*s.objects, "T"))
+    logged = []
+    learn_models(more, tmp_path / "apart", log=logged.append, workers=2)
+    assert {f.name: f.stat().st_mtime_ns for f in (tmp_path / "apart").glob("*.npz") if f.name in stamps} == stamps
+    assert [m for m in logged if "learnt" in m] == [m for m in logged if m.startswith("T: learnt")]
+    assert len([m for m in logged if "learnt" in m]) == 1
+
+
 def test_models_are_reused_relearnt_when_made_otherwise_and_a_damaged_one_is_named(tmp_path):
     s = spec(["1x1x1", "2x1x1"], learner=learner_config("msom", side=2), explore_steps=30, calibration_steps=100)
     first = learn_models(s, tmp_path)
@@ -63,7 +86,7 @@ def test_models_are_reused_relearnt_when_made_otherwise_and_a_damaged_one_is_nam
 def test_identify_on_the_command_line(haptics, tmp_path):
     args = ["identify", "--objects", "1x1x1", "3x3x3", "--world", "reference", "--trials", "4", "--learner", "msom",
             "--explore-steps", "200", "--calibration-steps", "1000", "--max-steps", "60", "--models", tmp_path / "m",
-            "--quiet"]  # fmt: skip
+            "--quiet", "--workers", "1"]  # fmt: skip
     ran = haptics(*args, "--json", "--figure", tmp_path / "acc.png")
     assert ran.code == 0, ran.err
     result = json.loads(ran.out)
@@ -101,7 +124,7 @@ def test_a_recording_holds_one_trial_and_its_belief_over_objects(haptics, tmp_pa
 
     args = ["identify", "--objects", "1x1x1", "3x3x3", "--world", "reference", "--trials", "2", "--learner", "msom",
             "--explore-steps", "100", "--calibration-steps", "500", "--max-steps", "40", "--policy", "random",
-            "--models", tmp_path / "m", "--quiet", "--record", tmp_path / "id.rrd",
+            "--models", tmp_path / "m", "--quiet", "--workers", "1", "--record", tmp_path / "id.rrd",
             "--record-object", "3x3x3"]  # fmt: skip
     ran = haptics(*args)
     assert ran.code == 0, ran.err
@@ -169,3 +192,36 @@ def test_trials_from_a_later_seed_are_those_seeds_trials():
     assert summarise(dataclasses.replace(s, trials=2, trial_seed=2), later, None)["trial_seeds"] == [2, 3]
     with pytest.raises(BadIdentify, match="trial_seed"):
         dataclasses.replace(s, trial_seed=-1)
+
+
+def test_the_77_objects_are_60_corpus_meshes_and_17_shapes_none_twice_and_none_set_aside():
+    from studies.corpus import entries
+    from studies.identify import CORPUS, SETS, object_file
+
+    big = SETS["corpus77"]
+    meshes = [n.removeprefix(CORPUS) for n in big if n.startswith(CORPUS)]
+    shapes = [n for n in big if not n.startswith(CORPUS)]
+    aside = [n.removeprefix(CORPUS) for n in SETS["corpus-aside"]]
+    assert (len(big), len(meshes), len(shapes), len(aside)) == (77, 60, 17, 31)
+    assert not set(meshes) & set(aside)
+    named = {e.name: e for e in entries(meshes + aside)}  # every name is the corpus's (or entries() says so)
+    assert {named[n].part for n in meshes + aside} == {"tuned"}
+    assert not any(n.endswith("-scan") for n in meshes + aside)
+    kinds = {(type(o).__name__, o.name) for o in map(parse_object, shapes)}
+    assert len(kinds) == 17  # no shape twice under two names
+    assert object_file("cube") == "cube"
+
+
+@pytest.mark.mujoco
+def test_sensor_noise_changes_what_trials_feel_the_same_way_for_the_same_seeds():
+    s = spec(["1x1x1", "2x1x1"], learner=learner_config("msom", side=2), explore_steps=30, calibration_steps=100)
+    s = dataclasses.replace(s, trial_world="mujoco", pose="same", config=dataclasses.replace(s.config, max_steps=12))
+    models = learn_models(s)
+    clean = run_trials(s, models)
+    noisy = run_trials(dataclasses.replace(s, noise=4.0), models)
+    again = run_trials(dataclasses.replace(s, noise=4.0), models)
+    assert any(not np.array_equal(a.belief, b.belief) for a, b in zip(clean, noisy, strict=True))
+    for a, b in zip(noisy, again, strict=True):
+        np.testing.assert_array_equal(a.belief, b.belief)
+    with pytest.raises(BadIdentify, match="sensor noise needs the live physics"):
+        dataclasses.replace(s, trial_world=None, noise=1.0)

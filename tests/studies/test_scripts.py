@@ -21,13 +21,19 @@ from studies.reproduce import world_of
         pytest.param(
             "bench_physics.py",
             ["--actions", "30", "--batch", "1", "3", "--repeats", "1", "--objects", "L"],
-            "ratio now / before",
+            "ratio box geoms / before",
             marks=pytest.mark.mujoco,
         ),
         pytest.param(
             "bench_physics.py",
             ["--actions", "12", "--batch", "1", "3", "--hand", "unarticulated", "--repeats", "1"],
             "final physics states equal to the bit: True",
+            marks=pytest.mark.mujoco,
+        ),
+        pytest.param(
+            "bench_mesh.py",
+            ["--actions", "3", "--batch", "1", "--repeats", "1", "--corpus"],
+            "now / before",
             marks=pytest.mark.mujoco,
         ),
         (

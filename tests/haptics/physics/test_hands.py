@@ -48,7 +48,7 @@ def test_every_scene_compiles_and_a_walk_raises_no_warning(spec, landmarks):
     assert all(warnings(d) == {} for d in hands._rollout_data)
     assert hands.stats.faults == 0
     m = build_model(box, landmarks, SceneConfig())
-    assert m.ngeom == 1 + len(box.boxes()) + 2 + len(landmarks)  # drawn object, its boxes, two pads, patches
+    assert m.ngeom == 1 + 2 + len(landmarks)  # object, two pads, patches
 
 
 def test_agreement_over_every_reachable_pair():

@@ -62,7 +62,7 @@ RUNS = {
     "check-physics": ["check-physics", "--object", "1x1x1", "--walk", "10"],
     "identify": ["identify", "--objects", "cube", "cuboid", "--trials", "1", "--policy", "random", "--world",
                  "reference", "--trial-world", "mujoco", "--explore-steps", "60", "--calibration-steps", "200",
-                 "--no-cache"],
+                 "--no-cache", "--workers", "1"],
 }  # fmt: skip
 
 
