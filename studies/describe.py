@@ -13,6 +13,7 @@ from haptics.objects.box import Box
 from haptics.objects.mesh import CELL_METRES, MeshRead, read_mesh
 from haptics.objects.patches import PatchedMesh
 from haptics.objects.polycube import Polycube
+from haptics.objects.primitives import PRIMITIVE_TOLERANCE
 from haptics.objects.repair import DEFAULT_LEVEL
 from haptics.physics.surface import SurfaceHands
 from haptics.rules.hands import ArticulatedRules, rules_for
@@ -146,7 +147,7 @@ def describe_read(read: MeshRead) -> MeshReport:
             kind="curved",
             cells=None,
             convex=parts.convex,
-            collision=parts.describe(),
+            collision=_collision(parts, obj.collision_primitives()),
             parts=len(parts.parts),
             reachable_locations=resting,
             rest_tried=tried,
@@ -176,6 +177,18 @@ REST_SAMPLE = 200
 """Most patches ``mesh-info`` puts the palm down on to count where it rests (spread evenly over
 the patches' numbers); an object with more is sampled. Each try settles the physics (about 2 to
 25 ms, the more the more parts)."""
+
+
+def _collision(parts, shapes) -> str:
+    """What a curved object collides as, in words: its parts, and those that are MuJoCo's
+    spheres or capsules (the scene's default; boxes stay meshes)."""
+    round_ = [p.kind for p in shapes if p is not None and p.kind != "box"]
+    if not round_:
+        return parts.describe()
+    if parts.convex:
+        return f"one {round_[0]} geom (convex: its hull is exact, and a {round_[0]} within {PRIMITIVE_TOLERANCE} cells)"
+    counts = ", ".join(f"{round_.count(k)} {k}s" for k in sorted(set(round_)))
+    return f"{parts.describe()}; of them {counts} (within {PRIMITIVE_TOLERANCE} cells), as primitive geoms"
 
 
 def _resting_patches(obj) -> tuple[int, int, bool]:
