@@ -224,9 +224,9 @@ def learn_models(
 ) -> list[ObjectModel]:
     """Each object's model: read from ``models_dir`` where one was saved from the same facts,
     else learnt (and saved there). With ``workers`` above 1 (or a Ray ``backend``:
-    ``studies.sweep.run_sweep``'s), the models to learn are learnt each in a process of its own,
-    ``progress(1)`` told of each object done; in this process, ``progress(n)`` is told of steps
-    explored. A model depends on its object, its index and the spec, not on where it was learnt:
+    ``studies.sweep.run_sweep``'s), the models to learn are learnt each in a process of its own.
+    ``progress(n)`` is told of objects done (in this process, in fractions as each explores). A
+    model depends on its object, its index and the spec, not on where it was learnt:
     the same arrays either way (tested). Appending an object to a set learns that object only."""
     out: list[ObjectModel | None] = [None] * len(spec.objects)
     todo = []
@@ -245,11 +245,7 @@ def learn_models(
         explored = None if progress is None else (lambda n: progress(n / steps))
         for i in todo:
             started = time.perf_counter()
-            factory = _factory(spec, i)
-            world = factory.build([landmarks_of(spec, factory, i)])
-            out[i] = learn_object(spec.objects[i], world, spec.model_seed + i, spec.config, explored)
-            if models_dir is not None:
-                save_model(_model_path(models_dir, i, spec.objects[i]), out[i], spec.facts(i))
+            out[i] = _learn(spec, i, models_dir, explored)
             if log is not None:
                 took = time.perf_counter() - started
                 log(f"{spec.objects[i]}: learnt in {took:.0f} s, {len(out[i].outcomes)} outcomes felt")
@@ -276,6 +272,19 @@ def learn_models(
     return out  # type: ignore[return-value]
 
 
+def _learn(
+    spec: IdentifySpec, i: int, folder: Path | None, progress: Callable[[int], None] | None = None
+) -> ObjectModel:
+    """Object ``i``'s model, learnt here (``progress`` told of steps explored) and saved in
+    ``folder`` (None: nowhere)."""
+    factory = _factory(spec, i)
+    world = factory.build([landmarks_of(spec, factory, i)])
+    model = learn_object(spec.objects[i], world, spec.model_seed + i, spec.config, progress)
+    if folder is not None:
+        save_model(_model_path(folder, i, spec.objects[i]), model, spec.facts(i))
+    return model
+
+
 def learn_one(params: dict) -> dict:
     """One object's model learnt in this process (a sweep's run: ``params`` holds the ``spec``,
     the object's ``index`` and the ``folder`` its model is saved in), and what it cost."""
@@ -284,10 +293,7 @@ def learn_one(params: dict) -> dict:
     torch.set_num_threads(1)  # one core per process: the others are the other objects'
     spec, i, folder = params["spec"], int(params["index"]), Path(params["folder"])
     started, cpu = time.perf_counter(), time.process_time()
-    factory = _factory(spec, i)
-    world = factory.build([landmarks_of(spec, factory, i)])
-    model = learn_object(spec.objects[i], world, spec.model_seed + i, spec.config)
-    save_model(_model_path(folder, i, spec.objects[i]), model, spec.facts(i))
+    model = _learn(spec, i, folder)
     wall = time.perf_counter() - started
     return {
         "object": spec.objects[i],

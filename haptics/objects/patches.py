@@ -153,7 +153,8 @@ class PatchedMesh:
 
     def collision_primitives(self) -> list[Primitive | None]:
         """For each of ``collision_parts()``, the box, sphere or capsule it is within
-        ``PRIMITIVE_TOLERANCE`` (it collides as that primitive), or None (as its mesh); once per object."""
+        ``PRIMITIVE_TOLERANCE``, or None; once per object. The scene collides spheres and capsules
+        as those primitives (boxes too with ``SceneConfig.box_geoms``), the rest as meshes."""
         if not hasattr(self, "_primitives"):
             self._primitives = [fit_primitive(v) for v, _ in self.collision_parts().parts]
         return self._primitives

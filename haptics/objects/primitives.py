@@ -1,11 +1,12 @@
-"""Convex parts that are boxes, spheres or capsules, recognised so that they collide as MuJoCo's
-primitives: a primitive geom costs a fraction of a mesh geom's narrow phase (the cube as a box
-geom steps 1.32x faster than as a mesh of the same shape), and a sphere or capsule is round where
-its mesh is faceted.
+"""Convex parts that are boxes, spheres or capsules, recognised so that they can collide as
+MuJoCo's primitives: a primitive geom costs a fraction of a mesh geom's narrow phase, and a sphere
+or capsule is round where its mesh is faceted (the scene takes spheres and capsules; boxes only
+with ``SceneConfig.box_geoms``, docs/decisions.md).
 
 A part is taken as a primitive only when the two surfaces lie within ``PRIMITIVE_TOLERANCE`` of
-each other both ways: every vertex of the part's hull and points sampled on it lie that close to
-the primitive's surface, and points sampled on the primitive's surface lie that close to the hull.
+each other both ways: a box's 8 corners and the part's within that of each other; a sphere's or
+capsule's surface with the part's corners and points sampled on the part's hull that close to it,
+and points sampled on it that close to the hull.
 """
 
 from __future__ import annotations
